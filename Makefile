@@ -1,0 +1,43 @@
+# Set-up and entry points. `make run` runs the default campaign, `make test`
+# the test suite; both create the virtual environment and build the plugin
+# first, and do nothing twice.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+PLUGIN := build/plugin/spgplugin.so
+CORES ?= 2
+
+.PHONY: all setup plugin run test lint report clean
+
+all: setup
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $@
+
+$(PLUGIN): $(BIN)/.installed $(wildcard plugin/*.cpp plugin/*.h plugin/CMakeLists.txt plugin/cmake/*.cmake)
+	PATH="$(CURDIR)/$(BIN):$$PATH" cmake -S plugin -B build/plugin \
+	    -DPython3_EXECUTABLE="$(CURDIR)/$(BIN)/python" -DCMAKE_BUILD_TYPE=Release
+	cmake --build build/plugin --parallel $(CORES)
+
+plugin: $(PLUGIN)
+
+setup: $(BIN)/.installed $(PLUGIN)
+
+run: setup
+	$(BIN)/snakemake --cores $(CORES)
+
+report: setup
+	$(BIN)/snakemake --cores $(CORES) --report results/report.html
+
+test: setup
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/pytest
+
+lint: setup
+	$(BIN)/ruff check analysis tests workflow/scripts
+	$(BIN)/snakemake --lint
+
+clean:
+	rm -rf build

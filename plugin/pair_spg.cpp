@@ -1,0 +1,497 @@
+/* ----------------------------------------------------------------------
+   SPG plugin for LAMMPS. GPL-2.0-or-later.
+
+   pair_style spg: elastic repulsion of soft particle glasses between
+   overlapping spheres, with optional near-field drag (EHD lubrication
+   and Coulomb-like sliding friction) tangential to the contact.
+------------------------------------------------------------------------- */
+
+#include "pair_spg.h"
+
+#include "spg_kernel.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+
+/* ---------------------------------------------------------------------- */
+
+PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
+{
+  single_enable = 1;
+  restartinfo = 1;
+  one_coeff = 1;
+  writedata = 1;
+  finitecutflag = 1;
+  comm_reverse = 1;    // stiffness sums of ghosts, for the time-step bound
+
+  law = SPG::HERTZ;
+  nexp = 1.5;
+  ehd = 0;
+  mu = 0.0;
+  estar = 1.0;
+  eta = 1.0;
+  maxrad = 0.0;
+  stiff = nullptr;
+  nmax_stiff = 0;
+
+  // extra quantities for compute pair: number of contacts, sum of overlaps
+  nextra = 2;
+  pvector = new double[nextra];
+  pvector[0] = pvector[1] = 0.0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+PairSPG::~PairSPG()
+{
+  delete[] pvector;
+  memory->destroy(stiff);
+  if (allocated) {
+    memory->destroy(setflag);
+    memory->destroy(cutsq);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairSPG::compute(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  pvector[0] = pvector[1] = 0.0;
+
+  const int near = (ehd || mu > 0.0) ? 1 : 0;
+
+#define SPG_DISPATCH(LAW)                                   \
+  if (evflag) {                                             \
+    if (near) eval<LAW, 1, 1>();                            \
+    else eval<LAW, 0, 1>();                                 \
+  } else {                                                  \
+    if (near) eval<LAW, 1, 0>();                            \
+    else eval<LAW, 0, 0>();                                 \
+  }
+
+  switch (law) {
+    case SPG::HERTZ: SPG_DISPATCH(SPG::HERTZ); break;
+    case SPG::CUBIC: SPG_DISPATCH(SPG::CUBIC); break;
+    case SPG::QUINTIC: SPG_DISPATCH(SPG::QUINTIC); break;
+    case SPG::POWER: SPG_DISPATCH(SPG::POWER); break;
+    default: SPG_DISPATCH(SPG::PIECEWISE); break;
+  }
+#undef SPG_DISPATCH
+
+  if (vflag_fdotr) virial_fdotr_compute();
+}
+
+/* ----------------------------------------------------------------------
+   LAW: force law, NEAR: near-field drag on, EVFLAG: tally energy/virial
+------------------------------------------------------------------------- */
+
+template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
+{
+  double **x = atom->x;
+  double **v = atom->v;
+  double **f = atom->f;
+  double *radius = atom->radius;
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_pair;
+  const double pref = 4.0 / 3.0 * estar;
+  const double etae = eta * estar;
+  const double n = nexp;
+  double ncontact = 0.0, sumeps = 0.0;
+
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const double xtmp = x[i][0];
+    const double ytmp = x[i][1];
+    const double ztmp = x[i][2];
+    const double radi = radius[i];
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double delx = xtmp - x[j][0];
+      const double dely = ytmp - x[j][1];
+      const double delz = ztmp - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radi + radius[j];
+      if (rsq >= radsum * radsum) continue;
+
+      const double r = std::sqrt(rsq);
+      const double rinv = 1.0 / r;
+      const double rc = radi * radius[j] / radsum;
+      const double eps = (radsum - r) / rc;
+      const double ph = SPG::phi<LAW>(eps, n);
+      const double fnormal = pref * rc * rc * ph;
+      const double fpair = fnormal * rinv;
+      double fx = delx * fpair;
+      double fy = dely * fpair;
+      double fz = delz * fpair;
+
+      if (NEAR) {
+        // tangential part of the relative velocity u_i - u_j
+        const double nx = delx * rinv, ny = dely * rinv, nz = delz * rinv;
+        const double dvx = v[i][0] - v[j][0];
+        const double dvy = v[i][1] - v[j][1];
+        const double dvz = v[i][2] - v[j][2];
+        const double vn = dvx * nx + dvy * ny + dvz * nz;
+        const double tx = dvx - vn * nx, ty = dvy - vn * ny, tz = dvz - vn * nz;
+        const double vt = std::sqrt(tx * tx + ty * ty + tz * tz);
+        if (vt > 0.0) {
+          double ftan = mu * fnormal;
+          if (ehd) ftan += std::sqrt(etae * vt * rc * rc * rc * ph * std::sqrt(eps));
+          const double scale = -ftan / vt;
+          fx += scale * tx;
+          fy += scale * ty;
+          fz += scale * tz;
+        }
+      }
+
+      fxi += fx;
+      fyi += fy;
+      fzi += fz;
+      if (newton || j < nlocal) {
+        f[j][0] -= fx;
+        f[j][1] -= fy;
+        f[j][2] -= fz;
+      }
+
+      if (EVFLAG) {
+        const double evdwl = eflag_either ? pref * rc * rc * rc * SPG::psi<LAW>(eps, n) : 0.0;
+        if (NEAR)
+          ev_tally_xyz(i, j, nlocal, newton, evdwl, 0.0, fx, fy, fz, delx, dely, delz);
+        else
+          ev_tally(i, j, nlocal, newton, evdwl, 0.0, fpair, delx, dely, delz);
+        if (eflag_global) {
+          // a pair across processors is seen twice when newton is off
+          const double w = (newton || j < nlocal) ? 1.0 : 0.5;
+          ncontact += w;
+          sumeps += w * eps;
+        }
+      }
+    }
+    f[i][0] += fxi;
+    f[i][1] += fyi;
+    f[i][2] += fzi;
+  }
+
+  if (EVFLAG && eflag_global) {
+    pvector[0] = ncontact;
+    pvector[1] = sumeps;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   Gershgorin bound of the elastic Hessian: each contact block has norm
+   max(df/dh, f/r); the largest eigenvalue is at most 2 max_i sum_j of it.
+------------------------------------------------------------------------- */
+
+double PairSPG::max_stiffness_sum()
+{
+  if (!list) error->all(FLERR, "Pair spg: stiffness requested before the neighbor list exists");
+  switch (law) {
+    case SPG::HERTZ: return stiffness_sum_law<SPG::HERTZ>();
+    case SPG::CUBIC: return stiffness_sum_law<SPG::CUBIC>();
+    case SPG::QUINTIC: return stiffness_sum_law<SPG::QUINTIC>();
+    case SPG::POWER: return stiffness_sum_law<SPG::POWER>();
+    default: return stiffness_sum_law<SPG::PIECEWISE>();
+  }
+}
+
+template <int LAW> double PairSPG::stiffness_sum_law()
+{
+  const int nall = atom->nlocal + atom->nghost;
+  if (nall > nmax_stiff) {
+    memory->destroy(stiff);
+    nmax_stiff = atom->nmax;
+    memory->create(stiff, nmax_stiff, "pair:stiff");
+  }
+  for (int i = 0; i < nall; i++) stiff[i] = 0.0;
+
+  double **x = atom->x;
+  double *radius = atom->radius;
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_pair;
+  const double pref = 4.0 / 3.0 * estar;
+
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double delx = x[i][0] - x[j][0];
+      const double dely = x[i][1] - x[j][1];
+      const double delz = x[i][2] - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radius[i] + radius[j];
+      if (rsq >= radsum * radsum) continue;
+      const double r = std::sqrt(rsq);
+      const double rc = radius[i] * radius[j] / radsum;
+      const double eps = (radsum - r) / rc;
+      const double knormal = pref * rc * SPG::dphi<LAW>(eps, nexp);
+      const double ktangent = pref * rc * rc * SPG::phi<LAW>(eps, nexp) / r;
+      const double k = knormal > ktangent ? knormal : ktangent;
+      stiff[i] += k;
+      if (newton || j < nlocal) stiff[j] += k;
+    }
+  }
+  if (newton) comm->reverse_comm(this);
+
+  double kmax = 0.0;
+  for (int i = 0; i < nlocal; i++) kmax = stiff[i] > kmax ? stiff[i] : kmax;
+  double kmax_all;
+  MPI_Allreduce(&kmax, &kmax_all, 1, MPI_DOUBLE, MPI_MAX, world);
+  return kmax_all;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int PairSPG::pack_reverse_comm(int n, int first, double *buf)
+{
+  for (int i = 0; i < n; i++) buf[i] = stiff[first + i];
+  return n;
+}
+
+void PairSPG::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  for (int i = 0; i < n; i++) stiff[list[i]] += buf[i];
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairSPG::allocate()
+{
+  allocated = 1;
+  const int np1 = atom->ntypes + 1;
+  memory->create(setflag, np1, np1, "pair:setflag");
+  for (int i = 1; i < np1; i++)
+    for (int j = i; j < np1; j++) setflag[i][j] = 0;
+  memory->create(cutsq, np1, np1, "pair:cutsq");
+}
+
+/* ----------------------------------------------------------------------
+   pair_style spg power <n> | piecewise  [ehd yes|no] [mu <value>]
+                                         [estar <value>] [eta <value>]
+------------------------------------------------------------------------- */
+
+void PairSPG::settings(int narg, char **arg)
+{
+  if (narg < 1)
+    error->all(FLERR, "Illegal pair_style spg command: expected a law, 'power <n>' or 'piecewise'");
+
+  int iarg = 0;
+  const std::string lawname = arg[iarg++];
+  if (lawname == "power") {
+    if (narg < 2) error->all(FLERR, "Pair spg: law 'power' needs an exponent n");
+    nexp = utils::numeric(FLERR, arg[iarg++], false, lmp);
+    if (nexp <= 1.0)
+      error->all(FLERR, "Pair spg: power-law exponent n must be > 1, got n = {}", nexp);
+    if (nexp == 1.5) law = SPG::HERTZ;
+    else if (nexp == 3.0) law = SPG::CUBIC;
+    else if (nexp == 5.0) law = SPG::QUINTIC;
+    else law = SPG::POWER;
+  } else if (lawname == "piecewise") {
+    law = SPG::PIECEWISE;
+    nexp = 1.5;
+  } else {
+    error->all(FLERR, "Pair spg: unknown law '{}': expected 'power <n>' or 'piecewise'", lawname);
+  }
+
+  ehd = 0;
+  mu = 0.0;
+  estar = 1.0;
+  eta = 1.0;
+  while (iarg < narg) {
+    const std::string key = arg[iarg];
+    if (iarg + 1 >= narg) error->all(FLERR, "Pair spg: keyword '{}' needs a value", key);
+    if (key == "ehd") {
+      ehd = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+    } else if (key == "mu") {
+      mu = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (mu < 0.0) error->all(FLERR, "Pair spg: friction coefficient mu must be >= 0, got mu = {}", mu);
+    } else if (key == "estar") {
+      estar = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (estar <= 0.0) error->all(FLERR, "Pair spg: contact modulus estar must be > 0, got {}", estar);
+    } else if (key == "eta") {
+      eta = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (eta <= 0.0) error->all(FLERR, "Pair spg: solvent viscosity eta must be > 0, got {}", eta);
+    } else {
+      error->all(FLERR, "Pair spg: unknown keyword '{}': expected ehd, mu, estar or eta", key);
+    }
+    iarg += 2;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   pair_coeff * *: the law is global, there are no per-type coefficients
+------------------------------------------------------------------------- */
+
+void PairSPG::coeff(int narg, char **arg)
+{
+  if (narg != 2) error->all(FLERR, "Pair spg: pair_coeff takes only the two type ranges, e.g. '* *'");
+  if (!allocated) allocate();
+
+  int ilo, ihi, jlo, jhi;
+  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
+  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
+
+  int count = 0;
+  for (int i = ilo; i <= ihi; i++)
+    for (int j = MAX(jlo, i); j <= jhi; j++) {
+      setflag[i][j] = 1;
+      count++;
+    }
+  if (count == 0) error->all(FLERR, "Pair spg: pair_coeff {} {} matches no type pair", arg[0], arg[1]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairSPG::init_style()
+{
+  if (!atom->radius_flag)
+    error->all(FLERR, "Pair spg requires per-atom radii: use atom_style sphere");
+  if ((ehd || mu > 0.0) && comm->ghost_velocity == 0)
+    error->all(FLERR, "Pair spg with near-field drag (ehd or mu) needs ghost velocities: use comm_modify vel yes");
+
+  // neighbors within the sum of the radii (plus skin)
+  neighbor->add_request(this, NeighConst::REQ_SIZE);
+
+  double maxlocal = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) maxlocal = MAX(maxlocal, atom->radius[i]);
+  MPI_Allreduce(&maxlocal, &maxrad, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (maxrad <= 0.0) error->all(FLERR, "Pair spg: all particle radii are zero");
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PairSPG::init_one(int i, int j)
+{
+  if (setflag[i][j] == 0) setflag[i][j] = setflag[j][i] = 1;
+  return 2.0 * maxrad;
+}
+
+/* ----------------------------------------------------------------------
+   central elastic part only (the near-field drag needs velocities)
+------------------------------------------------------------------------- */
+
+double PairSPG::single(int i, int j, int /*itype*/, int /*jtype*/, double rsq,
+                       double /*factor_coul*/, double /*factor_lj*/, double &fforce)
+{
+  const double radsum = atom->radius[i] + atom->radius[j];
+  fforce = 0.0;
+  if (rsq >= radsum * radsum) return 0.0;
+
+  const double r = std::sqrt(rsq);
+  const double rc = atom->radius[i] * atom->radius[j] / radsum;
+  const double eps = (radsum - r) / rc;
+  const double pref = 4.0 / 3.0 * estar;
+  double ph, ps;
+  switch (law) {
+    case SPG::HERTZ: ph = SPG::phi<SPG::HERTZ>(eps, nexp); ps = SPG::psi<SPG::HERTZ>(eps, nexp); break;
+    case SPG::CUBIC: ph = SPG::phi<SPG::CUBIC>(eps, nexp); ps = SPG::psi<SPG::CUBIC>(eps, nexp); break;
+    case SPG::QUINTIC: ph = SPG::phi<SPG::QUINTIC>(eps, nexp); ps = SPG::psi<SPG::QUINTIC>(eps, nexp); break;
+    case SPG::POWER: ph = SPG::phi<SPG::POWER>(eps, nexp); ps = SPG::psi<SPG::POWER>(eps, nexp); break;
+    default: ph = SPG::phi<SPG::PIECEWISE>(eps, nexp); ps = SPG::psi<SPG::PIECEWISE>(eps, nexp); break;
+  }
+  fforce = pref * rc * rc * ph / r;
+  return pref * rc * rc * rc * ps;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void *PairSPG::extract(const char *str, int &dim)
+{
+  dim = 0;
+  if (strcmp(str, "nexp") == 0) return (void *) &nexp;
+  if (strcmp(str, "mu") == 0) return (void *) &mu;
+  if (strcmp(str, "estar") == 0) return (void *) &estar;
+  if (strcmp(str, "eta") == 0) return (void *) &eta;
+  return nullptr;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairSPG::write_restart(FILE *fp)
+{
+  write_restart_settings(fp);
+  for (int i = 1; i <= atom->ntypes; i++)
+    for (int j = i; j <= atom->ntypes; j++) fwrite(&setflag[i][j], sizeof(int), 1, fp);
+}
+
+void PairSPG::read_restart(FILE *fp)
+{
+  read_restart_settings(fp);
+  allocate();
+  const int me = comm->me;
+  for (int i = 1; i <= atom->ntypes; i++)
+    for (int j = i; j <= atom->ntypes; j++) {
+      if (me == 0) utils::sfread(FLERR, &setflag[i][j], sizeof(int), 1, fp, nullptr, error);
+      MPI_Bcast(&setflag[i][j], 1, MPI_INT, 0, world);
+    }
+}
+
+void PairSPG::write_restart_settings(FILE *fp)
+{
+  fwrite(&law, sizeof(int), 1, fp);
+  fwrite(&nexp, sizeof(double), 1, fp);
+  fwrite(&ehd, sizeof(int), 1, fp);
+  fwrite(&mu, sizeof(double), 1, fp);
+  fwrite(&estar, sizeof(double), 1, fp);
+  fwrite(&eta, sizeof(double), 1, fp);
+}
+
+void PairSPG::read_restart_settings(FILE *fp)
+{
+  if (comm->me == 0) {
+    utils::sfread(FLERR, &law, sizeof(int), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &nexp, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &ehd, sizeof(int), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &mu, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &estar, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &eta, sizeof(double), 1, fp, nullptr, error);
+  }
+  MPI_Bcast(&law, 1, MPI_INT, 0, world);
+  MPI_Bcast(&nexp, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&ehd, 1, MPI_INT, 0, world);
+  MPI_Bcast(&mu, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&estar, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&eta, 1, MPI_DOUBLE, 0, world);
+}
+
+/* ----------------------------------------------------------------------
+   no per-type coefficients: the data file lists the types only
+------------------------------------------------------------------------- */
+
+void PairSPG::write_data(FILE *fp)
+{
+  for (int i = 1; i <= atom->ntypes; i++) fprintf(fp, "%d\n", i);
+}
+
+void PairSPG::write_data_all(FILE *fp)
+{
+  for (int i = 1; i <= atom->ntypes; i++)
+    for (int j = i; j <= atom->ntypes; j++) fprintf(fp, "%d %d\n", i, j);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PairSPG::memory_usage()
+{
+  return Pair::memory_usage() + (double) nmax_stiff * sizeof(double);
+}

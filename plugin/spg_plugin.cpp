@@ -1,0 +1,44 @@
+/* ----------------------------------------------------------------------
+   SPG plugin for LAMMPS. GPL-2.0-or-later.
+
+   Registers pair_style spg and fix spg/overdamped.
+------------------------------------------------------------------------- */
+
+#include "lammpsplugin.h"
+
+#include "fix_spg_overdamped.h"
+#include "pair_spg.h"
+
+using namespace LAMMPS_NS;
+
+static Pair *spg_pair_creator(LAMMPS *lmp)
+{
+  return new PairSPG(lmp);
+}
+
+static Fix *spg_overdamped_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSPGOverdamped(lmp, argc, argv);
+}
+
+extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  lammpsplugin_t plugin;
+  auto register_plugin = (lammpsplugin_regfunc) regfunc;
+
+  plugin.version = SPG_LAMMPS_VERSION;
+  plugin.author = "SPG flow campaign developers";
+  plugin.handle = handle;
+
+  plugin.style = "pair";
+  plugin.name = "spg";
+  plugin.info = "soft particle glass elastic + near-field pair style";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &spg_pair_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "spg/overdamped";
+  plugin.info = "overdamped forward-Euler integrator with far-field Stokes drag";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &spg_overdamped_creator;
+  (*register_plugin)(&plugin, lmp);
+}
