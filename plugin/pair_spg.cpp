@@ -175,7 +175,12 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
       if (EVFLAG) {
         const double evdwl = eflag_either ? pref * rc * rc * rc * SPG::psi<LAW>(eps, n) : 0.0;
         if (NEAR)
-          ev_tally_xyz(i, j, nlocal, newton, evdwl, 0.0, fx, fy, fz, delx, dely, delz);
+          // The force and separation arguments are exchanged on purpose: LAMMPS tallies
+          // virial[3] = sum del_x f_y, MODEL.md's stress needs sum f_x del_y (x-force across
+          // planes of constant y, the shear stress of a flow along x with gradient y). Both
+          // agree for central forces; the near-field drag is not central (init_style also
+          // turns off the f.r virial, which would use LAMMPS's order).
+          ev_tally_xyz(i, j, nlocal, newton, evdwl, 0.0, delx, dely, delz, fx, fy, fz);
         else
           ev_tally(i, j, nlocal, newton, evdwl, 0.0, fpair, delx, dely, delz);
         if (eflag_global) {
@@ -368,6 +373,10 @@ void PairSPG::init_style()
     error->all(FLERR, "Pair spg requires per-atom radii: use atom_style sphere");
   if ((ehd || mu > 0.0) && comm->ghost_velocity == 0)
     error->all(FLERR, "Pair spg with near-field drag (ehd or mu) needs ghost velocities: use comm_modify vel yes");
+
+  // with non-central near-field forces the virial is tallied pair by pair in MODEL.md's
+  // index order (see eval()); sum_i x_i f_i would store the transpose of the off-diagonals
+  no_virial_fdotr_compute = (ehd || mu > 0.0) ? 1 : 0;
 
   // neighbors within the sum of the radii (plus skin)
   neighbor->add_request(this, NeighConst::REQ_SIZE);
