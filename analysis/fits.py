@@ -1,0 +1,675 @@
+"""Non-linear least-squares fits of the statics (versus phi) and of the flow curves.
+
+Every fit returns a :class:`FitResult`: parameters, covariance, 95% confidence intervals from
+the t distribution with n - p degrees of freedom, and the reduced chi-square.
+
+Weighting: with ``sigma`` (standard deviations of y, shape (n,)) the residuals are
+(f - y) / sigma and the covariance is taken as absolute, (J^T J)^-1 (``absolute_sigma=True`` in
+scipy's terms); without it the fit is unweighted and the covariance is scaled by the residual
+variance s^2 = sum (f - y)^2 / (n - p), which is then what ``chi2_red`` reports.
+
+Models (x is phi for the statics, the shear rate or the reduced rate for the flow curves)
+
+======================  =======================================  ===============================
+model                   formula                                  parameters (``names``)
+======================  =======================================  ===============================
+``phi_power_law``       y = prefactor (phi - phi_c)^exponent     prefactor, phi_c, exponent
+``contacts``            y = Z_c + prefactor (phi - phi_c)^expo.  Z_c, prefactor, phi_c, exponent
+``overlap``             y = prefactor (phi - phi_c)              prefactor, phi_c
+``herschel_bulkley``    y = yield + k rate^m                     yield, k, m
+``master_curve``        y = offset + k x^m                       offset, k, m
+======================  =======================================  ===============================
+
+Parameters held fixed (an exponent, Z_c, phi_c, the yield value or the offset) are left out of
+``names`` and kept in ``FitResult.fixed``. In the paper's notation: G = G0 (phi - phi_c)^gamma
+(prefactor = G0, exponent = gamma), Z - Z_c = Z0 (phi - phi_c)^zeta, eps = eps0 (phi - phi_c).
+
+Bounds: prefactor > 0, 0 <= phi_c < min(phi), 0 < exponent < 20 (zeta < 5), 0 <= Z_c <= min(Z);
+yield >= 0 (a free offset likewise), k > 0, 0 < m < 2. The intervals are symmetric
+(estimate +- t stderr) and are not clipped at the bounds. Initial guesses come from a profile
+over a grid of the non-linear parameters, each grid point solved by (non-negative) linear least
+squares, which makes the fits robust with as few as one more point than parameters.
+
+Herschel-Bulkley fits are carried out with k_ref = k x_ref^m, x_ref the geometric mean of the
+rates, which decorrelates k and m; the covariance of (yield, k, m) follows by the delta method.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from scipy import optimize, stats
+
+from analysis.errors import (
+    BelowCriticalError,
+    FitDidNotConvergeError,
+    InvalidSigmaError,
+    InvalidValueError,
+    NonFiniteDataError,
+    ShapeMismatchError,
+    TooFewPointsError,
+)
+
+#: Experimental microgel master curve (offset, k, m): sigma/sigma_y = 1 + 150 (gdot eta_s/G)^0.45.
+EXPERIMENTAL_MICROGEL: tuple[float, float, float] = (1.0, 150.0, 0.45)
+
+_TINY = 1e-12
+
+
+# --------------------------------------------------------------------------------------------
+# Result
+# --------------------------------------------------------------------------------------------
+
+
+def _frozen(array: Any) -> np.ndarray:
+    out = np.array(array, dtype=float)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """Result of a least-squares fit.
+
+    Attributes
+    ----------
+    model : str
+        Model name (see the module docstring).
+    names : tuple of str
+        Names of the free parameters, in the order of ``params``.
+    params : numpy.ndarray
+        Shape (p,): best-fit values.
+    cov : numpy.ndarray
+        Shape (p, p): covariance (NaN when the Jacobian is singular).
+    ci95 : numpy.ndarray
+        Shape (p, 2): 95% confidence intervals (lower, upper).
+    n_points : int
+        Data points fitted.
+    chi2_red : float
+        sum(residual^2) / (n - p): the reduced chi-square when weighted, the residual variance
+        (units of y^2) when not.
+    fixed : mapping
+        Parameters held fixed, name -> value.
+    weighted : bool
+        Whether standard deviations were given.
+    """
+
+    model: str
+    names: tuple[str, ...]
+    params: np.ndarray
+    cov: np.ndarray
+    ci95: np.ndarray
+    n_points: int
+    chi2_red: float
+    fixed: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    weighted: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "names", tuple(self.names))
+        object.__setattr__(self, "params", _frozen(self.params))
+        object.__setattr__(self, "cov", _frozen(self.cov))
+        object.__setattr__(self, "ci95", _frozen(self.ci95))
+        object.__setattr__(self, "fixed", MappingProxyType(dict(self.fixed)))
+
+    @property
+    def stderr(self) -> np.ndarray:
+        """Shape (p,): standard errors sqrt(diag(cov))."""
+        return np.sqrt(np.clip(np.diag(self.cov), 0.0, None))
+
+    @property
+    def dof(self) -> int:
+        """Residual degrees of freedom n - p."""
+        return self.n_points - len(self.names)
+
+    def get(self, name: str) -> float:
+        """Value of a free or fixed parameter.
+
+        Raises
+        ------
+        KeyError
+            No parameter of that name.
+        """
+        if name in self.names:
+            return float(self.params[self.names.index(name)])
+        if name in self.fixed:
+            return float(self.fixed[name])
+        raise KeyError(f"{self.model} has no parameter {name!r}; it has "
+                       f"{list(self.names) + list(self.fixed)}")
+
+    def interval(self, name: str) -> tuple[float, float]:
+        """95% interval of a free parameter; (NaN, NaN) for a fixed one."""
+        if name in self.names:
+            lo, hi = self.ci95[self.names.index(name)]
+            return float(lo), float(hi)
+        self.get(name)  # raises KeyError for unknown names
+        return float("nan"), float("nan")
+
+    def as_dict(self) -> dict[str, Any]:
+        """Flat record: model, n_points, chi2_red, weighted, and for every parameter (free and
+        fixed, in model order) ``name``, ``name_lo``, ``name_hi``, ``name_stderr`` (NaN
+        intervals and errors for fixed ones), plus ``fixed`` (comma-separated names)."""
+        out: dict[str, Any] = {
+            "model": self.model,
+            "n_points": self.n_points,
+            "chi2_red": self.chi2_red,
+            "weighted": self.weighted,
+            "fixed": ",".join(self.fixed),
+        }
+        errors = self.stderr
+        for name in MODELS[self.model].names:
+            if name in self.names:
+                i = self.names.index(name)
+                out[name] = float(self.params[i])
+                out[f"{name}_lo"] = float(self.ci95[i, 0])
+                out[f"{name}_hi"] = float(self.ci95[i, 1])
+                out[f"{name}_stderr"] = float(errors[i])
+            elif name in self.fixed:
+                out[name] = float(self.fixed[name])
+                out[f"{name}_lo"] = out[f"{name}_hi"] = out[f"{name}_stderr"] = float("nan")
+        return out
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """The fitted curve at ``x`` (below phi_c the phi laws give their phi_c limit)."""
+        spec = MODELS[self.model]
+        full = np.array([self.get(name) for name in spec.names])
+        value, _ = spec.function(np.asarray(x, dtype=float), full)
+        return value
+
+
+# --------------------------------------------------------------------------------------------
+# Models: value and Jacobian with respect to the full parameter vector
+# --------------------------------------------------------------------------------------------
+
+Evaluator = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class _Model:
+    names: tuple[str, ...]
+    function: Evaluator
+
+
+def _power(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    prefactor, phi_c, exponent = p
+    t = np.clip(x - phi_c, _TINY, None)
+    tg = t**exponent
+    value = prefactor * tg
+    jac = np.column_stack((tg, -prefactor * exponent * tg / t, value * np.log(t)))
+    return np.where(x > phi_c, value, 0.0), jac
+
+
+def _contacts(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    value, jac = _power(x, p[1:])
+    return p[0] + value, np.column_stack((np.ones_like(x), jac))
+
+
+def _overlap(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    prefactor, phi_c = p
+    t = x - phi_c
+    return prefactor * t, np.column_stack((t, np.full_like(x, -prefactor)))
+
+
+def _offset_power(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    offset, k, m = p
+    xm = np.clip(x, _TINY, None) ** m
+    return offset + k * xm, np.column_stack((np.ones_like(x), xm, k * xm * np.log(
+        np.clip(x, _TINY, None))))
+
+
+MODELS: Mapping[str, _Model] = MappingProxyType(
+    {
+        "phi_power_law": _Model(("prefactor", "phi_c", "exponent"), _power),
+        "contacts": _Model(("Z_c", "prefactor", "phi_c", "exponent"), _contacts),
+        "overlap": _Model(("prefactor", "phi_c"), _overlap),
+        "herschel_bulkley": _Model(("yield", "k", "m"), _offset_power),
+        "master_curve": _Model(("offset", "k", "m"), _offset_power),
+    }
+)
+
+
+# --------------------------------------------------------------------------------------------
+# Input checks and the generic least-squares driver
+# --------------------------------------------------------------------------------------------
+
+
+def _prepare(
+    x: Any, y: Any, sigma: Any, n_params: int, model: str, x_name: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.ndim != 1 or x.shape != y.shape:
+        raise ShapeMismatchError({x_name: x.shape, "y": y.shape}, f"{x_name} and y of shape (n,)")
+    for name, array in ((x_name, x), ("y", y)):
+        bad = np.flatnonzero(~np.isfinite(array))
+        if bad.size:
+            raise NonFiniteDataError(name, bad)
+    s = None
+    if sigma is not None:
+        s = np.asarray(sigma, dtype=float)
+        if s.shape != x.shape:
+            raise ShapeMismatchError({x_name: x.shape, "sigma": s.shape}, "sigma of shape (n,)")
+        bad = np.flatnonzero(~(np.isfinite(s) & (s > 0)))
+        if bad.size:
+            raise InvalidSigmaError(bad, s[bad])
+    if x.size < n_params + 1:
+        raise TooFewPointsError(int(x.size), n_params, model)
+    return x, y, s
+
+
+def _weights(y: np.ndarray, sigma: np.ndarray | None) -> np.ndarray:
+    return np.ones_like(y) if sigma is None else 1.0 / sigma
+
+
+def _run(
+    model: str,
+    x: np.ndarray,
+    y: np.ndarray,
+    sigma: np.ndarray | None,
+    function: Evaluator,
+    free: list[int],
+    full0: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    public: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+) -> FitResult:
+    """Fit the free entries ``free`` of the full parameter vector, starting from ``full0``.
+
+    ``public`` maps the internal full vector to the reported one and returns its Jacobian
+    (delta method for the covariance); identity by default.
+    """
+    w = _weights(y, sigma)
+    full = np.array(full0, dtype=float)
+    p0 = full[free]
+    lo, hi = lower[free], upper[free]
+    span = np.where(np.isfinite(hi - lo), hi - lo, np.abs(p0) + 1.0)
+    p0 = np.clip(p0, lo + 1e-9 * span, hi - 1e-9 * span)
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        full[free] = p
+        value, _ = function(x, full)
+        return (value - y) * w
+
+    def jacobian(p: np.ndarray) -> np.ndarray:
+        full[free] = p
+        _, jac = function(x, full)
+        return jac[:, free] * w[:, None]
+
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        solution = optimize.least_squares(
+            residual, p0, jac=jacobian, bounds=(lo, hi), method="trf", x_scale="jac",
+            max_nfev=2000 * (len(free) + 1),
+        )
+    if solution.status <= 0 or not np.all(np.isfinite(solution.x)):
+        raise FitDidNotConvergeError(model, str(solution.message))
+    p = solution.x
+    full[free] = p
+    n, k = y.size, len(free)
+    dof = n - k
+    chi2 = float(np.sum(residual(p) ** 2))
+    chi2_red = chi2 / dof
+    jac = jacobian(p)
+    _, singular, vt = np.linalg.svd(jac, full_matrices=False)
+    if singular.size and singular.min() > singular.max() * 1e-12:
+        cov_free = (vt.T / singular**2) @ vt
+        if sigma is None:
+            cov_free = cov_free * chi2_red
+    else:
+        cov_free = np.full((k, k), np.nan)
+    cov_full = np.zeros((full.size, full.size))
+    cov_full[np.ix_(free, free)] = cov_free
+    if public is not None:
+        full_pub, transform = public(full)
+        cov_full = transform @ cov_full @ transform.T
+    else:
+        full_pub = full.copy()
+    params = full_pub[free]
+    cov = cov_full[np.ix_(free, free)]
+    stderr = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    stderr = np.where(np.isfinite(np.diag(cov)), stderr, np.nan)
+    half = stats.t.ppf(0.975, dof) * stderr
+    names_all = MODELS[model].names
+    fixed = {names_all[i]: float(full_pub[i]) for i in range(full.size) if i not in free}
+    return FitResult(
+        model=model,
+        names=tuple(names_all[i] for i in free),
+        params=params,
+        cov=cov,
+        ci95=np.column_stack((params - half, params + half)),
+        n_points=n,
+        chi2_red=chi2_red,
+        fixed=fixed,
+        weighted=sigma is not None,
+    )
+
+
+def _weighted_lstsq(design: np.ndarray, y: np.ndarray, w: np.ndarray,
+                    nonnegative: bool) -> tuple[np.ndarray, float]:
+    a = design * w[:, None]
+    b = y * w
+    if nonnegative:
+        coef, norm = optimize.nnls(a, b)
+        return coef, float(norm**2)
+    coef, _, _, _ = np.linalg.lstsq(a, b, rcond=None)
+    return coef, float(np.sum((a @ coef - b) ** 2))
+
+
+# --------------------------------------------------------------------------------------------
+# Fits versus volume fraction
+# --------------------------------------------------------------------------------------------
+
+
+def _check_phi_c(phi: np.ndarray, phi_c: float | None) -> None:
+    if phi_c is not None:
+        if not np.isfinite(phi_c):
+            raise InvalidValueError("phi_c", phi_c, "must be finite")
+        below = phi[phi <= phi_c]
+        if below.size:
+            raise BelowCriticalError(phi_c, below)
+
+
+def _phi_c_grid(phi: np.ndarray, n: int = 120) -> np.ndarray:
+    top = phi.min() - 1e-4 * max(phi.min(), 1e-3)
+    bottom = max(0.0, phi.min() - 1.0)
+    return np.linspace(bottom, top, n)
+
+
+def fit_phi_power_law(
+    phi: np.ndarray,
+    y: np.ndarray,
+    sigma: np.ndarray | None = None,
+    exponent: float | None = None,
+    phi_c: float | None = None,
+) -> FitResult:
+    """Fit y = prefactor (phi - phi_c)^exponent, e.g. G = G0 (phi - phi_c)^gamma.
+
+    Parameters
+    ----------
+    phi
+        Shape (n,): volume fractions.
+    y
+        Shape (n,): the quantity (e.g. G in E*).
+    sigma
+        Shape (n,): standard deviations of y, or None for an unweighted fit.
+    exponent
+        Hold the exponent fixed (e.g. n - 1/2 for G with force exponent n).
+    phi_c
+        Hold the critical volume fraction fixed.
+
+    Returns
+    -------
+    FitResult
+        Model ``phi_power_law``; free parameters among (prefactor, phi_c, exponent).
+
+    Raises
+    ------
+    TooFewPointsError, NonFiniteDataError, InvalidSigmaError, ShapeMismatchError
+        Bad or insufficient data.
+    BelowCriticalError
+        A volume fraction at or below a fixed ``phi_c``.
+    FitDidNotConvergeError
+        The optimiser failed.
+    """
+    free = [0] + ([1] if phi_c is None else []) + ([2] if exponent is None else [])
+    phi, y, s = _prepare(phi, y, sigma, len(free), "phi_power_law", "phi")
+    _check_phi_c(phi, phi_c)
+    w = _weights(y, s)
+    best: tuple[float, np.ndarray] | None = None
+    grid = _phi_c_grid(phi) if phi_c is None else np.array([phi_c])
+    positive = y > 0
+    for pc in grid:
+        t = phi - pc
+        if exponent is None:
+            if positive.sum() >= 2 and np.ptp(np.log(t[positive])) > 0:
+                slope, intercept = np.polyfit(np.log(t[positive]), np.log(y[positive]), 1)
+                gamma = float(np.clip(slope, 0.05, 19.0))
+            else:
+                gamma = 1.0
+        else:
+            gamma = float(exponent)
+        coef, cost = _weighted_lstsq((t**gamma)[:, None], y, w, nonnegative=True)
+        if best is None or cost < best[0]:
+            best = (cost, np.array([max(coef[0], _TINY), pc, gamma]))
+    assert best is not None
+    upper_phi_c = phi.min() - 1e-9
+    lower = np.array([0.0, 0.0, 0.0])
+    upper = np.array([np.inf, upper_phi_c, 20.0])
+    return _run("phi_power_law", phi, y, s, _power, free, best[1], lower, upper)
+
+
+def fit_contacts(
+    phi: np.ndarray,
+    Z: np.ndarray,
+    sigma: np.ndarray | None = None,
+    Z_c: float | None = None,
+    phi_c: float | None = None,
+) -> FitResult:
+    """Fit Z = Z_c + prefactor (phi - phi_c)^exponent (Z - Z_c = Z0 (phi - phi_c)^zeta).
+
+    Parameters
+    ----------
+    phi
+        Shape (n,): volume fractions.
+    Z
+        Shape (n,): contact numbers.
+    sigma
+        Shape (n,): standard deviations of Z, or None.
+    Z_c
+        Hold Z_c fixed (e.g. 6, the isostatic value of frictionless spheres); free by default
+        (then four free parameters need at least five points).
+    phi_c
+        Hold phi_c fixed.
+
+    Returns
+    -------
+    FitResult
+        Model ``contacts``; free parameters among (Z_c, prefactor, phi_c, exponent).
+
+    Raises
+    ------
+    TooFewPointsError, NonFiniteDataError, InvalidSigmaError, ShapeMismatchError,
+    BelowCriticalError, FitDidNotConvergeError
+        As for :func:`fit_phi_power_law`.
+    """
+    free = ([0] if Z_c is None else []) + [1] + ([2] if phi_c is None else []) + [3]
+    phi, Z, s = _prepare(phi, Z, sigma, len(free), "contacts", "phi")
+    _check_phi_c(phi, phi_c)
+    w = _weights(Z, s)
+    grid = _phi_c_grid(phi, 60) if phi_c is None else np.array([phi_c])
+    best: tuple[float, np.ndarray] | None = None
+    for pc in grid:
+        t = phi - pc
+        for zeta in np.linspace(0.1, 2.0, 20):
+            tz = t**zeta
+            if Z_c is None:
+                coef, cost = _weighted_lstsq(np.column_stack((np.ones_like(t), tz)), Z, w, False)
+                zc, z0 = coef
+            else:
+                coef, cost = _weighted_lstsq(tz[:, None], Z - Z_c, w, True)
+                zc, z0 = Z_c, coef[0]
+            if z0 <= 0:
+                continue
+            if best is None or cost < best[0]:
+                best = (cost, np.array([zc, z0, pc, zeta]))
+    if best is None:  # Z does not grow with phi: start flat and let the optimiser decide
+        best = (np.inf, np.array([Z_c if Z_c is not None else Z.min(), _TINY, grid[-1], 0.5]))
+    lower = np.array([0.0, 0.0, 0.0, 0.0])
+    upper = np.array([max(Z.min(), _TINY), np.inf, phi.min() - 1e-9, 5.0])
+    if Z_c is None:
+        best[1][0] = float(np.clip(best[1][0], 0.0, Z.min()))
+    return _run("contacts", phi, Z, s, _contacts, free, best[1], lower, upper)
+
+
+def fit_overlap(
+    phi: np.ndarray,
+    eps: np.ndarray,
+    sigma: np.ndarray | None = None,
+    phi_c: float | None = None,
+) -> FitResult:
+    """Fit eps = prefactor (phi - phi_c) (eps = eps0 (phi - phi_c)): a straight line.
+
+    Parameters
+    ----------
+    phi
+        Shape (n,): volume fractions.
+    eps
+        Shape (n,): mean dimensionless overlaps.
+    sigma
+        Shape (n,): standard deviations of eps, or None.
+    phi_c
+        Hold phi_c fixed.
+
+    Returns
+    -------
+    FitResult
+        Model ``overlap``; free parameters (prefactor, phi_c) or (prefactor,).
+    """
+    free = [0] + ([1] if phi_c is None else [])
+    phi, eps, s = _prepare(phi, eps, sigma, len(free), "overlap", "phi")
+    _check_phi_c(phi, phi_c)
+    w = _weights(eps, s)
+    if phi_c is None:
+        (slope, intercept), _ = _weighted_lstsq(
+            np.column_stack((phi, np.ones_like(phi))), eps, w, False
+        )
+        pc = -intercept / slope if slope != 0 else phi.min() - 0.1
+        start = np.array([slope, pc])
+    else:
+        coef, _ = _weighted_lstsq((phi - phi_c)[:, None], eps, w, False)
+        start = np.array([coef[0], phi_c])
+    lower = np.array([-np.inf, -np.inf])
+    upper = np.array([np.inf, np.inf])
+    return _run("overlap", phi, eps, s, _overlap, free, start, lower, upper)
+
+
+# --------------------------------------------------------------------------------------------
+# Flow curves
+# --------------------------------------------------------------------------------------------
+
+
+def _fit_offset_power(
+    model: str,
+    x: Any,
+    y: Any,
+    sigma: Any,
+    offset: float | None,
+    x_name: str,
+) -> FitResult:
+    free = ([0] if offset is None else []) + [1, 2]
+    x, y, s = _prepare(x, y, sigma, len(free), model, x_name)
+    nonpositive = x[x <= 0]
+    if nonpositive.size:
+        raise InvalidValueError(x_name, nonpositive.tolist(), "must be positive")
+    if offset is not None and not np.isfinite(offset):
+        raise InvalidValueError("offset", offset, "must be finite")
+    x_ref = float(np.exp(np.mean(np.log(x))))
+    u = x / x_ref
+    w = _weights(y, s)
+    best: tuple[float, np.ndarray] | None = None
+    for m in np.linspace(0.05, 1.95, 39):
+        um = u**m
+        if offset is None:
+            coef, cost = _weighted_lstsq(np.column_stack((np.ones_like(u), um)), y, w, True)
+            y0, kr = coef
+        else:
+            coef, cost = _weighted_lstsq(um[:, None], y - offset, w, True)
+            y0, kr = offset, coef[0]
+        if best is None or cost < best[0]:
+            best = (cost, np.array([y0, kr, m]))
+    assert best is not None
+    start = best[1]
+    scale = float(np.max(np.abs(y))) or 1.0
+    start[1] = max(start[1], 1e-6 * scale)  # k > 0 strictly
+
+    def internal(xx: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return _offset_power(xx / x_ref, p)
+
+    def public(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        y0, kr, m = p
+        factor = x_ref ** (-m)
+        out = np.array([y0, kr * factor, m])
+        jac = np.array([[1.0, 0.0, 0.0],
+                        [0.0, factor, -kr * factor * np.log(x_ref)],
+                        [0.0, 0.0, 1.0]])
+        return out, jac
+
+    lower = np.array([0.0 if offset is None else -np.inf, 0.0, 0.0])
+    upper = np.array([np.inf, np.inf, 2.0])
+    return _run(model, x, y, s, internal, free, start, lower, upper, public=public)
+
+
+def fit_herschel_bulkley(
+    rate: np.ndarray,
+    y: np.ndarray,
+    sigma: np.ndarray | None = None,
+    yield_fixed: float | None = None,
+) -> FitResult:
+    """Fit a Herschel-Bulkley law y = yield + k rate^m.
+
+    Parameters
+    ----------
+    rate
+        Shape (n,), positive: shear rates (e.g. eta_s gdot / E*).
+    y
+        Shape (n,): sigma, N1 or -N2 (E*).
+    sigma
+        Shape (n,): standard deviations of y (absolute), or None for an unweighted fit.
+    yield_fixed
+        Hold the yield value fixed.
+
+    Returns
+    -------
+    FitResult
+        Model ``herschel_bulkley``; free parameters (yield, k, m) or (k, m). Units: yield as y,
+        k as y / rate^m, m dimensionless.
+
+    Raises
+    ------
+    TooFewPointsError
+        Fewer than p + 1 points.
+    NonFiniteDataError, InvalidSigmaError, ShapeMismatchError, InvalidValueError
+        NaN or inf data, bad sigma, mismatched shapes, non-positive rates.
+    FitDidNotConvergeError
+        The optimiser failed.
+    """
+    return _fit_offset_power("herschel_bulkley", rate, y, sigma, yield_fixed, "rate")
+
+
+def fit_master_curve(
+    x: np.ndarray,
+    y: np.ndarray,
+    sigma: np.ndarray | None = None,
+    offset: float | None = None,
+) -> FitResult:
+    """Fit a master curve y = offset + k x^m (e.g. sigma/sigma_y = 1 + k (eta_s gdot/G)^m).
+
+    Parameters
+    ----------
+    x
+        Shape (n,), positive: reduced rates (eta_s gdot / G or eta_s gdot / (gamma_y^2 E*)).
+    y
+        Shape (n,): reduced stresses (quantity / sigma_y).
+    sigma
+        Shape (n,): standard deviations of y, or None.
+    offset
+        Hold the offset fixed (1 for sigma / sigma_y); free (>= 0) by default.
+
+    Returns
+    -------
+    FitResult
+        Model ``master_curve``; free parameters (offset, k, m) or (k, m).
+
+    Raises
+    ------
+    As :func:`fit_herschel_bulkley`.
+    """
+    return _fit_offset_power("master_curve", x, y, sigma, offset, "x")
+
+
+def experimental_master_curve(x: np.ndarray) -> np.ndarray:
+    """Microgel master curve sigma/sigma_y = 1 + 150 x^0.45, x = gdot eta_s / G."""
+    offset, k, m = EXPERIMENTAL_MICROGEL
+    return offset + k * np.asarray(x, dtype=float) ** m

@@ -1,0 +1,597 @@
+"""Reading and writing files: the only module of :mod:`analysis` that touches the file system.
+
+Formats
+-------
+- LAMMPS text time series written by ``fix ave/time ... file`` or ``fix print ... file``
+  (:func:`read_lammps_columns`).
+- LAMMPS ``dump local`` (contacts, :func:`read_dump_local`, :func:`read_contacts`) and
+  ``dump custom`` snapshots of particles (:func:`read_dump`).
+- HDF5 time series of one run, one dataset per column with its unit (:func:`write_timeseries`,
+  :func:`read_timeseries`).
+- JSON, CSV tables and figures (PNG + PDF).
+
+Every writer is atomic: it writes a temporary file in the destination folder and moves it into
+place with :func:`os.replace`, so an interrupted job never leaves a half-written output behind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from analysis.errors import FileFormatError, MissingUnitsError
+
+PathLike = str | os.PathLike[str]
+
+#: Units of the standard time-series columns (R = 1, E* = 1, eta_s = 1).
+DEFAULT_UNITS: Mapping[str, str] = {
+    "TimeStep": "1",
+    "step": "1",
+    "strain": "1",
+    "time": "eta_s/E*",
+    "sigma_xx": "E*",
+    "sigma_yy": "E*",
+    "sigma_zz": "E*",
+    "sigma_xy": "E*",
+    "sigma_xz": "E*",
+    "sigma_yz": "E*",
+    "sigma": "E*",
+    "N1": "E*",
+    "N2": "E*",
+    "pressure": "E*",
+    "energy": "E* R^3",
+    "Z": "1",
+    "eps": "1",
+    "rate": "E*/eta_s",
+}
+
+#: Column names accepted as the time-step column of a LAMMPS time series.
+STEP_COLUMNS: tuple[str, ...] = ("TimeStep", "Timestep", "timestep", "Step", "step")
+
+_PREFIXES = ("v_", "c_", "f_")
+
+
+# --------------------------------------------------------------------------------------------
+# Atomic writes
+# --------------------------------------------------------------------------------------------
+
+
+@contextmanager
+def _atomic_path(path: PathLike) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; move it onto ``path`` if the block succeeds."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, target)
+    except BaseException:
+        tmp_path.unlink(missing_ok=True)
+        raise
+
+
+def _atomic_text(path: PathLike, write: Callable[[IO[str]], None]) -> Path:
+    with _atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="utf-8", newline="") as handle:
+            write(handle)
+    return Path(path)
+
+
+# --------------------------------------------------------------------------------------------
+# LAMMPS text time series
+# --------------------------------------------------------------------------------------------
+
+
+def _clean_name(name: str) -> str:
+    for prefix in _PREFIXES:
+        if name.startswith(prefix) and len(name) > len(prefix):
+            return name[len(prefix) :]
+    return name
+
+
+def _parse_row(fields: list[str], n_columns: int) -> list[float] | None:
+    if len(fields) != n_columns:
+        return None
+    try:
+        return [float(f) for f in fields]
+    except ValueError:
+        return None
+
+
+def read_lammps_columns(path: PathLike, step_column: str | None = None) -> pd.DataFrame:
+    """Read a LAMMPS ``fix ave/time`` / ``fix print`` text time series.
+
+    The file holds ``#`` comment lines and rows of numbers. The last comment line before the
+    first row names the columns, e.g. ``# TimeStep v_strain v_time v_sigma_xx``; a leading
+    ``v_``, ``c_`` or ``f_`` is stripped from each name (``v_strain`` -> ``strain``,
+    ``c_p[1]`` -> ``p[1]``).
+
+    Restarts and crashes are handled as follows:
+
+    - a run continued with ``append`` may repeat the header and the time steps since the
+      restart: for a time step present more than once the **last** row wins, and rows are
+      sorted by step;
+    - a row cut short by a crash is dropped: the last line when the file does not end with a
+      newline, and a malformed row (wrong number of fields, text glued to a header) that ends a
+      write session, i.e. that is followed by a comment line, by the end of the file or by a
+      row whose step does not exceed the step before it (a restart). A malformed row anywhere
+      else is an error.
+
+    Parameters
+    ----------
+    path
+        The text file.
+    step_column
+        Name (after prefix stripping) of the time-step column; by default the first column
+        whose name is one of :data:`STEP_COLUMNS`, else the first column.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One column per named field, float64 except the step column (int64), index 0..n-1.
+
+    Raises
+    ------
+    FileFormatError
+        No header, a later header naming other columns, a malformed row inside a block of
+        data, or an unknown ``step_column``.
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8", errors="replace")
+    lines = text.split("\n")
+    lines.pop()  # "" after the final newline, or a last line cut short: dropped either way
+    columns: list[str] | None = None
+    step_index = 0
+    last_comment: list[str] = []
+    rows: list[list[float]] = []
+    pending_bad: int | None = None  # line number of a malformed row awaiting a boundary
+    for number, raw in enumerate(lines, start=1):
+        line = raw.strip()
+        if not line:
+            continue
+        if "#" in line:
+            pending_bad = None  # whatever came before a comment ended a session
+            names = [_clean_name(n) for n in line.partition("#")[2].split()]
+            if not names:
+                continue
+            last_comment = names
+            if columns is not None and names != columns and names[0] in STEP_COLUMNS:
+                raise FileFormatError(
+                    path, f"header names {names}, earlier header {columns}", number
+                )
+            continue
+        if columns is None:
+            if not last_comment:
+                raise FileFormatError(path, "data before any '#' header line", number)
+            columns = last_comment
+            if step_column is None:
+                step_column = next((c for c in columns if c in STEP_COLUMNS), columns[0])
+            elif step_column not in columns:
+                raise FileFormatError(path, f"no column {step_column!r} among {columns}")
+            step_index = columns.index(step_column)
+        row = _parse_row(line.split(), len(columns))
+        if row is None:
+            if pending_bad is not None:
+                raise FileFormatError(path, "malformed row inside a block of data", pending_bad)
+            pending_bad = number
+            continue
+        if pending_bad is not None:
+            if rows and row[step_index] > rows[-1][step_index]:
+                raise FileFormatError(path, "malformed row inside a block of data", pending_bad)
+            pending_bad = None
+        rows.append(row)
+    if columns is None:
+        if not last_comment:
+            raise FileFormatError(path, "no '#' header line naming the columns")
+        columns = last_comment
+        step_column = step_column or next(
+            (c for c in columns if c in STEP_COLUMNS), columns[0]
+        )
+    if step_column not in columns:
+        raise FileFormatError(path, f"no column {step_column!r} among {columns}")
+    frame = pd.DataFrame(np.asarray(rows, dtype=float).reshape(-1, len(columns)), columns=columns)
+    frame[step_column] = frame[step_column].round().astype(np.int64)
+    frame = frame.drop_duplicates(subset=step_column, keep="last")
+    return frame.sort_values(step_column, kind="stable").reset_index(drop=True)
+
+
+# --------------------------------------------------------------------------------------------
+# HDF5 time series
+# --------------------------------------------------------------------------------------------
+
+
+def _attr_value(value: Any) -> tuple[Any, bool]:
+    """Return (value to store, stored-as-JSON flag) for one run attribute."""
+    if isinstance(value, bool | np.bool_):
+        return np.bool_(value), False
+    if isinstance(value, int | float | str | np.integer | np.floating):
+        return value, False
+    return json.dumps(value, default=_json_default, sort_keys=True), True
+
+
+def _from_attr(value: Any) -> Any:
+    if isinstance(value, bytes):
+        return value.decode("utf-8")
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def write_timeseries(
+    path: PathLike,
+    frame: pd.DataFrame,
+    attrs: Mapping[str, Any],
+    units: Mapping[str, str] | None = None,
+) -> Path:
+    """Write a run's time series to HDF5, one dataset per column.
+
+    Layout: dataset ``/<column>`` (float64, or int64 for integer columns) with attribute
+    ``units`` (e.g. ``"E*"``, ``"eta_s/E*"``, ``"1"``); file attributes hold ``attrs``.
+    Scalars (int, float, str, bool) are stored as they are; anything else (nested dicts such as
+    the config, lists, None) as a JSON string, and the file attribute ``json_attrs`` lists
+    those keys so that :func:`read_timeseries` decodes them back. The column order is kept in
+    the file attribute ``columns``. The write is atomic.
+
+    Parameters
+    ----------
+    path
+        Destination ``.h5`` file.
+    frame
+        Columns such as strain, time, sigma_xx, sigma_yy, sigma_zz, sigma_xy, sigma_xz,
+        sigma_yz, energy, Z; numeric only.
+    attrs
+        Run attributes: parameters, the config, software versions.
+    units
+        Units of columns not in :data:`DEFAULT_UNITS` (or overriding them).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    MissingUnitsError
+        A column has no unit.
+    """
+    known = {**DEFAULT_UNITS, **(units or {})}
+    for column in frame.columns:
+        if str(column) not in known:
+            raise MissingUnitsError(str(column))
+    reserved = {"json_attrs", "columns"}
+    clash = reserved.intersection(attrs)
+    if clash:
+        raise FileFormatError(path, f"attribute names {sorted(clash)} are reserved")
+    with _atomic_path(path) as tmp:
+        with h5py.File(tmp, "w", track_order=True) as handle:
+            for column in frame.columns:
+                data = frame[column].to_numpy()
+                if not np.issubdtype(data.dtype, np.integer):
+                    data = data.astype(np.float64)
+                dataset = handle.create_dataset(str(column), data=data)
+                dataset.attrs["units"] = known[str(column)]
+            json_keys = []
+            for key, value in attrs.items():
+                stored, as_json = _attr_value(value)
+                handle.attrs[key] = stored
+                if as_json:
+                    json_keys.append(key)
+            handle.attrs["json_attrs"] = json.dumps(json_keys)
+            handle.attrs["columns"] = json.dumps([str(c) for c in frame.columns])
+    return Path(path)
+
+
+def read_timeseries(path: PathLike) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Read a time series written by :func:`write_timeseries`.
+
+    Returns
+    -------
+    frame : pandas.DataFrame
+        The columns in their written order; ``frame.attrs["units"]`` maps column -> unit.
+    attrs : dict
+        The run attributes, JSON-encoded ones decoded back to Python objects.
+    """
+    with h5py.File(path, "r") as handle:
+        raw_attrs = {key: _from_attr(value) for key, value in handle.attrs.items()}
+        order = json.loads(raw_attrs.pop("columns", "[]")) or list(handle.keys())
+        json_keys = set(json.loads(raw_attrs.pop("json_attrs", "[]")))
+        data = {name: handle[name][()] for name in order}
+        units = {name: _from_attr(handle[name].attrs.get("units", "")) for name in order}
+    attrs = {
+        key: json.loads(value) if key in json_keys else value for key, value in raw_attrs.items()
+    }
+    frame = pd.DataFrame(data, columns=order)
+    frame.attrs["units"] = units
+    return frame, attrs
+
+
+# --------------------------------------------------------------------------------------------
+# JSON and CSV
+# --------------------------------------------------------------------------------------------
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def read_json(path: PathLike) -> Any:
+    """Read a JSON file."""
+    with open(path, encoding="utf-8") as handle:
+        return json.load(handle)
+
+
+def write_json(path: PathLike, data: Any) -> Path:
+    """Write ``data`` as indented JSON (numpy scalars and arrays converted), atomically."""
+
+    def write(handle: IO[str]) -> None:
+        json.dump(data, handle, indent=2, sort_keys=True, default=_json_default)
+        handle.write("\n")
+
+    return _atomic_text(path, write)
+
+
+#: How missing values are spelled in the CSV tables (so that strings like "none" survive).
+CSV_NA = "NaN"
+
+
+def read_table(path: PathLike) -> pd.DataFrame:
+    """Read a CSV table written by :func:`write_table`.
+
+    Only the literal ``NaN`` (and an empty field) is read as missing, so labels such as
+    ``none`` stay strings; columns holding only True/False come back as bool.
+    """
+    return pd.read_csv(path, keep_default_na=False, na_values=[CSV_NA, ""])
+
+
+def write_table(frame: pd.DataFrame, path: PathLike) -> Path:
+    """Write ``frame`` as CSV without its index (missing values as ``NaN``), atomically."""
+    return _atomic_text(path, lambda handle: frame.to_csv(handle, index=False, na_rep=CSV_NA))
+
+
+def save_figure(fig: Any, stem: PathLike, dpi: int = 200) -> tuple[Path, Path]:
+    """Save a matplotlib figure as ``<stem>.png`` and ``<stem>.pdf``, atomically.
+
+    ``stem`` is extended, not suffix-replaced: ``fig_phi0.80`` gives ``fig_phi0.80.png``.
+
+    Returns
+    -------
+    (pathlib.Path, pathlib.Path)
+        The PNG and PDF paths.
+    """
+    stem = Path(stem)
+    out = []
+    for fmt in ("png", "pdf"):
+        target = stem.with_name(f"{stem.name}.{fmt}")
+        with _atomic_path(target) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
+        out.append(target)
+    return out[0], out[1]
+
+
+# --------------------------------------------------------------------------------------------
+# LAMMPS dumps
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DumpLocalSnapshot:
+    """One snapshot of a LAMMPS ``dump local``.
+
+    Attributes
+    ----------
+    timestep : int
+        The time step.
+    frame : pandas.DataFrame
+        One row per entry, columns named as in ``ITEM: ENTRIES`` (prefixes kept), float64.
+    """
+
+    timestep: int
+    frame: pd.DataFrame
+
+
+@dataclass(frozen=True)
+class DumpSnapshot:
+    """One snapshot of a LAMMPS ``dump custom`` of particles.
+
+    Attributes
+    ----------
+    timestep : int
+        The time step.
+    box : tuple of float
+        ``(Lx, Ly, Lz, xy, xz, yz)`` with LAMMPS tilt *lengths* (R units).
+    origin : tuple of float
+        ``(xlo, ylo, zlo)``.
+    frame : pandas.DataFrame
+        One row per atom, columns named as in ``ITEM: ATOMS`` (``id``, ``x``, ...), sorted by
+        ``id`` when present; ``id`` and ``type`` are int64, the rest float64.
+    """
+
+    timestep: int
+    box: tuple[float, float, float, float, float, float]
+    origin: tuple[float, float, float]
+    frame: pd.DataFrame
+
+
+def _dump_snapshots(path: Path, count_item: str, data_item: str) -> Iterator[dict[str, Any]]:
+    """Yield the complete snapshots of a LAMMPS dump as dicts of raw parts.
+
+    A last line without its newline is dropped (it was being written); a snapshot with fewer
+    lines than announced ends the iteration.
+    """
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        lines = handle.read().split("\n")
+    lines.pop()
+    i, n = 0, len(lines)
+    while i < n:
+        if not lines[i].startswith("ITEM: TIMESTEP"):
+            i += 1
+            continue
+        snap: dict[str, Any] = {}
+        try:
+            snap["timestep"] = int(lines[i + 1].split()[0])
+            i += 2
+            while not lines[i].startswith(f"ITEM: {data_item}"):
+                line = lines[i]
+                if line.startswith("ITEM: TIMESTEP"):
+                    return  # a header cut short
+                if line.startswith(f"ITEM: {count_item}"):
+                    snap["count"] = int(lines[i + 1].split()[0])
+                    i += 2
+                elif line.startswith("ITEM: BOX BOUNDS"):
+                    snap["box_flags"] = line.split()[3:]
+                    snap["bounds"] = [[float(v) for v in lines[i + k].split()] for k in (1, 2, 3)]
+                    i += 4
+                else:
+                    i += 1
+            columns = lines[i].split()[2:]
+            count = snap["count"]
+            body = lines[i + 1 : i + 1 + count]
+            rows = [line.split() for line in body]
+            if len(rows) < count or any(len(r) != len(columns) for r in rows):
+                return
+            snap["columns"] = columns
+            snap["data"] = np.asarray(rows, dtype=float).reshape(-1, len(columns))
+            i += 1 + count
+        except (IndexError, KeyError, ValueError):
+            return  # a truncated snapshot ends the file
+        yield snap
+
+
+def read_dump_local(path: PathLike) -> DumpLocalSnapshot:
+    """The last complete snapshot of a LAMMPS ``dump local`` file.
+
+    Format::
+
+        ITEM: TIMESTEP
+        1000
+        ITEM: NUMBER OF ENTRIES
+        523
+        ITEM: BOX BOUNDS xy xz yz pp pp pp
+        ...
+        ITEM: ENTRIES c_1[1] c_1[2] c_2[1]
+        1 17 0.013
+        ...
+
+    A snapshot cut short (fewer entry lines than announced) is ignored.
+
+    Raises
+    ------
+    FileFormatError
+        The file holds no complete snapshot.
+    """
+    path = Path(path)
+    last = None
+    for snap in _dump_snapshots(path, "NUMBER OF ENTRIES", "ENTRIES"):
+        last = snap
+    if last is None:
+        raise FileFormatError(path, "no complete 'dump local' snapshot")
+    return DumpLocalSnapshot(
+        timestep=last["timestep"], frame=pd.DataFrame(last["data"], columns=last["columns"])
+    )
+
+
+def read_contacts(path: PathLike, id_columns: tuple[int | str, int | str] = (0, 1)) -> np.ndarray:
+    """Contact pairs of the last snapshot of a ``dump local`` of contacts.
+
+    Parameters
+    ----------
+    path
+        The dump (e.g. of ``compute property/local patom1 patom2``).
+    id_columns
+        The two columns holding the atom ids, by position or by name; default the first two.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (M, 2), int64: the atom ids of each contact, as written.
+
+    Raises
+    ------
+    FileFormatError
+        No complete snapshot, an unknown column, or ids that are not integers.
+    """
+    snap = read_dump_local(path)
+    frame = snap.frame
+    picked = []
+    for col in id_columns:
+        if isinstance(col, str):
+            if col not in frame.columns:
+                raise FileFormatError(path, f"no column {col!r} among {list(frame.columns)}")
+            picked.append(frame[col].to_numpy())
+        else:
+            if not 0 <= col < frame.shape[1]:
+                raise FileFormatError(path, f"column index {col} out of range {frame.shape[1]}")
+            picked.append(frame.iloc[:, col].to_numpy())
+    pairs = np.column_stack(picked) if picked[0].size else np.empty((0, 2))
+    if not np.all(pairs == np.round(pairs)):
+        raise FileFormatError(path, "atom id columns hold non-integer values")
+    return pairs.astype(np.int64).reshape(-1, 2)
+
+
+def _box_from_bounds(
+    bounds: list[list[float]], flags: list[str]
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """LAMMPS dump box bounds -> ((Lx, Ly, Lz, xy, xz, yz), (xlo, ylo, zlo))."""
+    triclinic = len(flags) >= 3 and flags[:3] == ["xy", "xz", "yz"]
+    if triclinic:
+        (xlo_b, xhi_b, xy), (ylo_b, yhi_b, xz), (zlo, zhi, yz) = (b[:3] for b in bounds)
+        xlo = xlo_b - min(0.0, xy, xz, xy + xz)
+        xhi = xhi_b - max(0.0, xy, xz, xy + xz)
+        ylo = ylo_b - min(0.0, yz)
+        yhi = yhi_b - max(0.0, yz)
+    else:
+        (xlo, xhi), (ylo, yhi), (zlo, zhi) = (b[:2] for b in bounds)
+        xy = xz = yz = 0.0
+    return (xhi - xlo, yhi - ylo, zhi - zlo, xy, xz, yz), (xlo, ylo, zlo)
+
+
+def read_dump(path: PathLike) -> DumpSnapshot:
+    """The last complete snapshot of a LAMMPS ``dump custom`` (``ITEM: ATOMS id type x y z``).
+
+    The triclinic bounding box written by LAMMPS (``xlo_bound xhi_bound xy`` ...) is converted
+    back to the box ``(Lx, Ly, Lz, xy, xz, yz)`` and origin ``(xlo, ylo, zlo)``.
+
+    Raises
+    ------
+    FileFormatError
+        No complete snapshot or no box bounds.
+    """
+    path = Path(path)
+    last = None
+    for snap in _dump_snapshots(path, "NUMBER OF ATOMS", "ATOMS"):
+        last = snap
+    if last is None:
+        raise FileFormatError(path, "no complete 'dump custom' snapshot")
+    if "bounds" not in last:
+        raise FileFormatError(path, "snapshot has no ITEM: BOX BOUNDS")
+    box, origin = _box_from_bounds(last["bounds"], last["box_flags"])
+    frame = pd.DataFrame(last["data"], columns=last["columns"])
+    for col in ("id", "type", "mol"):
+        if col in frame.columns:
+            frame[col] = frame[col].round().astype(np.int64)
+    if "id" in frame.columns:
+        frame = frame.sort_values("id", kind="stable").reset_index(drop=True)
+    return DumpSnapshot(
+        timestep=last["timestep"],
+        box=tuple(float(v) for v in box),  # type: ignore[arg-type]
+        origin=tuple(float(v) for v in origin),  # type: ignore[arg-type]
+        frame=frame,
+    )

@@ -1,0 +1,246 @@
+"""Reading and writing: LAMMPS text series and dumps, HDF5, JSON, CSV, figures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.figure import Figure
+
+from analysis import io
+from analysis.errors import FileFormatError, MissingUnitsError
+
+HEADER = "# Time-averaged data for fix stress\n# TimeStep v_strain v_time c_p[1] f_ext\n"
+
+
+def _rows(steps: range) -> str:
+    return "".join(f"{s} {s * 1e-3:.6g} {s * 0.01:.6g} {s * 2.0:.6g} {-s:.6g}\n" for s in steps)
+
+
+def test_read_lammps_columns_names_and_types(tmp_path):
+    path = tmp_path / "stress.txt"
+    path.write_text(HEADER + _rows(range(0, 500, 100)))
+    frame = io.read_lammps_columns(path)
+    assert list(frame.columns) == ["TimeStep", "strain", "time", "p[1]", "ext"]
+    assert frame["TimeStep"].dtype == np.int64
+    np.testing.assert_allclose(frame["strain"], np.arange(0, 500, 100) * 1e-3)
+
+
+def test_restart_append_keeps_last_occurrence_sorted(tmp_path):
+    path = tmp_path / "stress.txt"
+    first = _rows(range(0, 600, 100))
+    # the restarted run rewrites steps 300..500 with other values, then continues
+    second = "".join(f"{s} 9 9 9 9\n" for s in range(300, 900, 100))
+    path.write_text(HEADER + first + HEADER + second)
+    frame = io.read_lammps_columns(path)
+    assert frame["TimeStep"].tolist() == list(range(0, 900, 100))
+    assert frame.loc[frame["TimeStep"] == 200, "strain"].item() == pytest.approx(0.2)
+    assert (frame.loc[frame["TimeStep"] >= 300, "strain"] == 9).all()
+
+
+@pytest.mark.parametrize(
+    "tail",
+    [
+        "600 0.6 6",  # cut short, no newline
+        "600 0.6 6 1200 -6",  # complete fields but no final newline: still being written
+        "600 0.6 6\n",  # too few fields at the end of the file
+    ],
+)
+def test_truncated_last_line_is_dropped(tmp_path, tail):
+    path = tmp_path / "stress.txt"
+    path.write_text(HEADER + _rows(range(0, 600, 100)) + tail)
+    frame = io.read_lammps_columns(path)
+    assert frame["TimeStep"].tolist() == list(range(0, 600, 100))
+
+
+def test_truncated_row_before_restart_is_dropped(tmp_path):
+    path = tmp_path / "stress.txt"
+    crashed = _rows(range(0, 400, 100)) + "400 0.4 4"  # crash mid-line, then append
+    restarted = HEADER + _rows(range(300, 700, 100))
+    path.write_text(HEADER + crashed + restarted)
+    frame = io.read_lammps_columns(path)
+    assert frame["TimeStep"].tolist() == list(range(0, 700, 100))
+
+
+def test_truncated_row_before_restart_without_header(tmp_path):
+    path = tmp_path / "stress.txt"
+    text = HEADER + _rows(range(0, 400, 100)) + "400 0.4\n" + _rows(range(300, 600, 100))
+    path.write_text(text)
+    frame = io.read_lammps_columns(path)
+    assert frame["TimeStep"].tolist() == list(range(0, 600, 100))
+
+
+def test_malformed_row_inside_block_is_an_error(tmp_path):
+    path = tmp_path / "stress.txt"
+    path.write_text(HEADER + _rows(range(0, 300, 100)) + "x y\n" + _rows(range(300, 500, 100)))
+    with pytest.raises(FileFormatError) as info:
+        io.read_lammps_columns(path)
+    assert info.value.line == 6
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["1 2 3\n", "# TimeStep v_a\n1 2\n# TimeStep v_b\n2 3\n"],
+    ids=["no-header", "changed-header"],
+)
+def test_bad_headers(tmp_path, text):
+    path = tmp_path / "bad.txt"
+    path.write_text(text)
+    with pytest.raises(FileFormatError):
+        io.read_lammps_columns(path)
+
+
+def test_fix_print_title_without_step_column(tmp_path):
+    path = tmp_path / "print.txt"
+    path.write_text("# strain sigma\n0.1 1\n0.2 2\n")
+    frame = io.read_lammps_columns(path)
+    assert list(frame.columns) == ["strain", "sigma"]
+
+
+def test_header_only_gives_empty_frame(tmp_path):
+    path = tmp_path / "empty.txt"
+    path.write_text(HEADER)
+    frame = io.read_lammps_columns(path)
+    assert frame.empty and "strain" in frame.columns
+
+
+def _series(rng: np.random.Generator, n: int = 50) -> pd.DataFrame:
+    strain = np.linspace(0, 10, n)
+    data = {"strain": strain, "time": strain / 1e-3}
+    for c in ("xx", "yy", "zz", "xy", "xz", "yz"):
+        data[f"sigma_{c}"] = rng.normal(size=n)
+    data["energy"] = rng.random(n)
+    data["Z"] = 6 + rng.random(n)
+    return pd.DataFrame(data)
+
+
+def test_timeseries_roundtrip(tmp_path, rng):
+    frame = _series(rng)
+    attrs = {
+        "phi": 0.8,
+        "law": "power1.5",
+        "seed": 3,
+        "ordered": False,
+        "config": {"shear": {"rates": [1e-3, 1e-2]}, "name": "tiny"},
+        "versions": {"lammps": "2025.7.22", "numpy": np.__version__},
+        "note": None,
+    }
+    path = tmp_path / "run" / "stress.h5"
+    io.write_timeseries(path, frame, attrs)
+    back, back_attrs = io.read_timeseries(path)
+    pd.testing.assert_frame_equal(back, frame)
+    assert back_attrs == attrs
+    assert isinstance(back_attrs["ordered"], bool)
+    assert back.attrs["units"]["sigma_xy"] == "E*"
+    assert back.attrs["units"]["time"] == "eta_s/E*"
+    assert back.attrs["units"]["Z"] == "1"
+    assert not list(path.parent.glob("*.tmp"))
+
+
+def test_timeseries_unknown_column_needs_unit(tmp_path, rng):
+    frame = _series(rng).assign(mystery=1.0)
+    with pytest.raises(MissingUnitsError) as info:
+        io.write_timeseries(tmp_path / "x.h5", frame, {})
+    assert info.value.column == "mystery"
+    assert not list(tmp_path.iterdir())
+    io.write_timeseries(tmp_path / "x.h5", frame, {}, units={"mystery": "1"})
+    assert io.read_timeseries(tmp_path / "x.h5")[0].attrs["units"]["mystery"] == "1"
+
+
+def test_json_roundtrip(tmp_path):
+    data = {"G": np.float64(0.1), "axes": np.array([1.0, 2.0]), "n": np.int64(3)}
+    io.write_json(tmp_path / "a.json", data)
+    assert io.read_json(tmp_path / "a.json") == {"G": 0.1, "axes": [1.0, 2.0], "n": 3}
+
+
+def test_table_roundtrip_keeps_labels_and_nan(tmp_path):
+    frame = pd.DataFrame(
+        {
+            "law": ["power1.5", "piecewise"],
+            "nearfield": ["none", "ehd"],
+            "mu": [0.0, 0.1],
+            "sigma": [1.5, np.nan],
+            "ordered": [True, False],
+            "reason": ["", "too few points"],
+        }
+    )
+    io.write_table(frame, tmp_path / "t.csv")
+    back = io.read_table(tmp_path / "t.csv")
+    assert back["nearfield"].tolist() == ["none", "ehd"]
+    assert np.isnan(back["sigma"][1])
+    assert back["ordered"].dtype == bool
+    assert back["reason"].fillna("").tolist() == ["", "too few points"]
+
+
+def test_save_figure_writes_png_and_pdf(tmp_path):
+    fig = Figure()
+    fig.subplots().plot([0, 1], [0, 1])
+    png, pdf = io.save_figure(fig, tmp_path / "figs" / "fig_phi0.80")
+    assert png.name == "fig_phi0.80.png" and pdf.name == "fig_phi0.80.pdf"
+    assert png.read_bytes()[:4] == b"\x89PNG" and pdf.read_bytes()[:4] == b"%PDF"
+
+
+def _dump_local(snapshots: list[tuple[int, list[tuple[int, int, float]]]]) -> str:
+    out = []
+    for step, rows in snapshots:
+        out += [
+            "ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ENTRIES", str(len(rows)),
+            "ITEM: BOX BOUNDS xy xz yz pp pp pp",
+            "0 10 1", "0 10 0", "0 10 0",
+            "ITEM: ENTRIES c_1[1] c_1[2] c_2[1]",
+        ]
+        out += [f"{i} {j} {e}" for i, j, e in rows]
+    return "\n".join(out) + "\n"
+
+
+def test_read_contacts_last_snapshot(tmp_path):
+    path = tmp_path / "contacts.dump"
+    path.write_text(_dump_local([(0, [(1, 2, 0.1)]), (100, [(1, 3, 0.2), (2, 3, 0.3)])]))
+    pairs = io.read_contacts(path)
+    assert pairs.dtype == np.int64
+    np.testing.assert_array_equal(pairs, [[1, 3], [2, 3]])
+    assert io.read_dump_local(path).frame["c_2[1]"].tolist() == [0.2, 0.3]
+    np.testing.assert_array_equal(io.read_contacts(path, ("c_1[2]", "c_1[1]")), [[3, 1], [3, 2]])
+
+
+def test_read_contacts_ignores_truncated_snapshot(tmp_path):
+    path = tmp_path / "contacts.dump"
+    text = _dump_local([(0, [(1, 2, 0.1)]), (100, [(1, 3, 0.2), (2, 3, 0.3)])])
+    path.write_text(text.rsplit("\n", 2)[0] + "\n")  # last entry line lost
+    np.testing.assert_array_equal(io.read_contacts(path), [[1, 2]])
+
+
+def test_read_contacts_empty_snapshot_and_errors(tmp_path):
+    path = tmp_path / "contacts.dump"
+    path.write_text(_dump_local([(5, [])]))
+    assert io.read_contacts(path).shape == (0, 2)
+    (tmp_path / "junk").write_text("nothing here\n")
+    with pytest.raises(FileFormatError):
+        io.read_contacts(tmp_path / "junk")
+    path.write_text(_dump_local([(5, [(1, 2, 0.1)])]))
+    with pytest.raises(FileFormatError):
+        io.read_contacts(path, ("c_9", 1))
+
+
+def test_read_dump_triclinic_box(tmp_path):
+    # box Lx = 10, Ly = 8, Lz = 6, xy = 2, xz = -1, yz = 0.5, origin (1, 2, 3)
+    xlo, xhi, ylo, yhi, zlo, zhi = 1.0, 11.0, 2.0, 10.0, 3.0, 9.0
+    xy, xz, yz = 2.0, -1.0, 0.5
+    lines = [
+        "ITEM: TIMESTEP", "42", "ITEM: NUMBER OF ATOMS", "2",
+        "ITEM: BOX BOUNDS xy xz yz pp pp pp",
+        f"{xlo + min(0, xy, xz, xy + xz)} {xhi + max(0, xy, xz, xy + xz)} {xy}",
+        f"{ylo + min(0, yz)} {yhi + max(0, yz)} {xz}",
+        f"{zlo} {zhi} {yz}",
+        "ITEM: ATOMS id type radius x y z",
+        "2 1 1.1 4 5 6",
+        "1 1 0.9 1 2 3",
+    ]
+    path = tmp_path / "atoms.dump"
+    path.write_text("\n".join(lines) + "\n")
+    snap = io.read_dump(path)
+    assert snap.timestep == 42
+    np.testing.assert_allclose(snap.box, (10, 8, 6, xy, xz, yz))
+    np.testing.assert_allclose(snap.origin, (xlo, ylo, zlo))
+    assert snap.frame["id"].tolist() == [1, 2]
+    assert snap.frame["radius"].tolist() == [0.9, 1.1]
