@@ -1,0 +1,159 @@
+"""The campaign's per-point results: statics of one packing, steady state of one shear run.
+
+Pure functions that combine the building blocks of :mod:`analysis.statics`,
+:mod:`analysis.steady` and :mod:`analysis.structure` into the records (dicts)
+that become the rows of the campaign's tables.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from analysis.errors import TooFewPointsError
+from analysis.lammps_data import Configuration, StaticsProtocol
+from analysis.statics import (
+    StretchModulus,
+    combine_axes,
+    contact_numbers,
+    modulus_from_shear,
+    modulus_from_stretch,
+)
+from analysis.steady import steady_stresses
+from analysis.structure import is_ordered, layering_order
+
+
+def even_part(delta: np.ndarray, energy: np.ndarray, energy0: float) -> tuple[np.ndarray, np.ndarray]:
+    """The even part of U(delta) - U(0) on delta > 0.
+
+    A finite packing carries a residual anisotropic stress, which adds a term linear
+    in delta to the energy of a stretch; (U(delta) + U(-delta))/2 - U(0) removes it
+    (and every odd power), leaving (3/2) G V delta^2 + O(delta^4).
+
+    Returns
+    -------
+    delta : ndarray, shape (k,)
+        The positive stretches that were also applied with the opposite sign.
+    du : ndarray, shape (k,)
+        The even part of the energy change at those stretches (E* R^3).
+    """
+    delta = np.asarray(delta, dtype=float)
+    energy = np.asarray(energy, dtype=float)
+    positive = np.sort(delta[delta > 0])
+    pairs = [(d, energy[delta == d][0], energy[np.isclose(delta, -d, rtol=1e-12, atol=0)])
+             for d in positive]
+    kept = [(d, 0.5 * (up + down[0]) - energy0) for d, up, down in pairs if down.size]
+    if not kept:
+        return np.empty(0), np.empty(0)
+    d, du = np.array(kept).T
+    return d, du
+
+
+def statics_record(
+    protocol: StaticsProtocol, contact_pairs: np.ndarray, rattler_contacts: int = 4
+) -> dict[str, Any]:
+    """Contacts, overlap and the two shear moduli of one packing.
+
+    Parameters
+    ----------
+    protocol
+        The quasi-static stretch and shear of the packing (:func:`read_statics_protocol`).
+    contact_pairs
+        Shape (M, 2): ids of the contacting pairs of the reference state.
+    rattler_contacts
+        Particles with fewer contacts are rattlers.
+
+    Returns
+    -------
+    dict
+        ``N``, ``G`` (median over the axes of 2 dU / (3 delta^2 V)), ``G_spread``,
+        ``n_plastic_axes``, ``G_x``, ``G_y``, ``G_z``, ``G_shear`` (d sigma_xy / d gamma),
+        ``G_shear_stderr``, ``Z``, ``Z_no_rattlers``, ``n_rattlers``, ``eps_mean``; E*.
+    """
+    ids = np.arange(1, protocol.n_particles + 1)
+    contacts = contact_numbers(contact_pairs, ids, min_contacts=rattler_contacts)
+    per_axis = {}
+    for axis, (delta, energy) in sorted(protocol.stretch.items()):
+        d, du = even_part(delta, energy, protocol.energy0)
+        try:
+            per_axis[axis] = modulus_from_stretch(
+                np.concatenate([[0.0], d]),
+                np.concatenate([[0.0], du]),
+                protocol.volume,
+                cubic=False,
+            )
+        except TooFewPointsError:
+            # the energy fell already at the smallest stretch: a plastic event (or an
+            # unstable reference) along this axis, which leaves no elastic point
+            per_axis[axis] = StretchModulus(np.nan, np.nan, np.nan, 0.0, 0, 0.0, plastic=True)
+    combined = combine_axes(list(per_axis.values()))
+    gamma, sigma_xy = protocol.shear
+    shear = modulus_from_shear(np.concatenate([[0.0], gamma]), np.concatenate([[protocol.sigma_xy0], sigma_xy]))
+    record: dict[str, Any] = {
+        "N": protocol.n_particles,
+        "G": combined.G,
+        "G_spread": combined.spread,
+        "n_plastic_axes": combined.n_plastic,
+    }
+    record.update({f"G_{axis}": m.G for axis, m in per_axis.items()})
+    record.update(
+        {
+            "G_shear": shear.G,
+            "G_shear_stderr": shear.stderr,
+            "Z": contacts.Z,
+            "Z_no_rattlers": contacts.Z_no_rattlers,
+            "n_rattlers": contacts.n_rattlers,
+            "eps_mean": protocol.sum_eps / protocol.n_contacts if protocol.n_contacts else 0.0,
+        }
+    )
+    return record
+
+
+def modulus_summary(records: list[dict[str, Any]]) -> dict[str, float]:
+    """Mean and standard deviation over seeds of G (the modulus that sets the rates)."""
+    g = np.array([r["G"] for r in records], dtype=float)
+    return {"G": float(g.mean()), "G_std": float(g.std(ddof=1)) if g.size > 1 else 0.0}
+
+
+def flow_record(
+    frame: pd.DataFrame,
+    attrs: dict[str, Any],
+    final: Configuration,
+    strain_steady: float,
+    ordering_threshold: float,
+    modulus: float | None,
+) -> dict[str, Any]:
+    """Steady stresses and ordering of one shear run.
+
+    Parameters
+    ----------
+    frame, attrs
+        The run's time series and attributes (:func:`analysis.io.read_timeseries`).
+    final
+        Its end state, for the layering score.
+    strain_steady
+        Average over the last ``strain_steady`` strain units.
+    ordering_threshold
+        Layering score above which the run counts as ordered.
+    modulus
+        G of its (law, phi), to report the rate as eta_s gdot / G.
+    """
+    strain_end = float(frame["strain"].max())
+    steady = steady_stresses(frame, strain_end - strain_steady, extra={"Z": "Z"})
+    score = layering_order(final.positions, final.box)
+    nearfield = str(attrs["nearfield"])
+    rate_estar = float(attrs["rate_Estar"])
+    return {
+        "law": attrs["law"],
+        "nearfield": "mu" if nearfield.startswith("mu") else nearfield,
+        "mu": float(nearfield[2:]) if nearfield.startswith("mu") else 0.0,
+        "phi": float(attrs["phi"]),
+        "seed": int(attrs["seed"]),
+        "rate_Estar": rate_estar,
+        "rate_G": rate_estar / modulus if modulus else np.nan,
+        **{k: v for k, v in steady.items()},
+        "layering": score,
+        "ordered": bool(is_ordered(score, ordering_threshold)),
+    }

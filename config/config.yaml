@@ -1,0 +1,44 @@
+# The default campaign: every stage and every figure of the study, at laptop
+# scale (about 15 minutes on 2 cores). Units: R = 1, E* = 1, eta_s = 1.
+# Every key is documented, with its bounds, in workflow/schemas/config.schema.yaml.
+
+campaign: default            # results go to results/default/
+n_particles: 200             # paper: 10,000
+polydispersity: 0.2          # std/mean of the radii
+radius_distribution: uniform # flat on 1 +- 0.2*sqrt(3)
+seeds: [1, 2]                # independent packings (error bars over seeds)
+
+# force laws: Hertz and the stiffer power laws, and the piecewise generalized Hertz law
+laws: [power1.5, power3, power5, piecewise]
+phi: [0.70, 0.75, 0.80, 0.85]
+
+packing:
+  growth_rate: 0.1           # Lubachevsky-Stillinger growth rate (jams near phi = 0.643)
+  dphi: 0.02                 # largest compression step between two relaxations
+  ftol_rel: 1.0e-7           # net-force tolerance relative to the mean contact force
+
+statics:
+  ddelta: 1.0e-4             # uniaxial stretch increments, to +- nsteps*ddelta
+  dgamma: 1.0e-4             # simple-shear increments, to nsteps*dgamma
+  nsteps: 3
+  rattler_contacts: 4        # fewer contacts: a rattler (removed recursively)
+
+shear:
+  rate_units: G              # rates below are eta_s*gdot/G, G from the statics
+  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]
+  strain_total: 5            # paper: 100
+  strain_steady: 3           # average over the last 3 strain units (paper: 80)
+  strain_sample: 0.02        # strain between two stress samples
+  strain_restart: 1.0        # strain between two checkpoints
+  dt_safety: 0.5             # time step / stability bound of the contacts
+  fphi: 0.01                 # hindered-settling factor of the far-field drag
+  chain_rates: true          # each rate starts from the end of the next higher one
+
+nearfield:                   # Fig. 4: near-field drag on/off, piecewise law
+  law: piecewise
+  ehd_phi: [0.70, 0.80, 0.85]
+  mu: [0.01, 0.1, 0.5]       # mu = 0 is the plain run
+  mu_phi: [0.80]
+
+ordering:
+  threshold: 0.1             # layering score S(k_y)/N above which a run is kept out of the fits

@@ -1,0 +1,34 @@
+# The tiny campaign of the test suite: the whole DAG in a few minutes.
+campaign: tiny
+n_particles: 64
+polydispersity: 0.2
+radius_distribution: uniform
+seeds: [1, 2]
+laws: [power1.5, piecewise]
+phi: [0.75, 0.85]
+packing:
+  growth_rate: 0.2
+  dphi: 0.03
+  ftol_rel: 1.0e-7
+statics:
+  ddelta: 1.0e-4
+  dgamma: 1.0e-4
+  nsteps: 2
+  rattler_contacts: 4
+shear:
+  rate_units: G
+  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4]
+  strain_total: 2
+  strain_steady: 1
+  strain_sample: 0.02
+  strain_restart: 0.5
+  dt_safety: 0.5
+  fphi: 0.01
+  chain_rates: true
+nearfield:
+  law: piecewise
+  ehd_phi: [0.85]
+  mu: [0.1]
+  mu_phi: [0.85]
+ordering:
+  threshold: 0.1

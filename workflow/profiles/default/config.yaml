@@ -1,0 +1,8 @@
+# Local execution (read by snakemake from workflow/profiles/default).
+# Threads, resources and the executor live here, not in the science config.
+cores: 2
+rerun-incomplete: true   # a killed shear run resumes from its checkpoint
+keep-going: true         # a failed run does not stop unrelated ones
+printshellcmds: false
+show-failed-logs: true
+latency-wait: 5

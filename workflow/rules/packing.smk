@@ -1,0 +1,52 @@
+# Stage 1: packings. Hard-sphere growth to close packing per seed, then per
+# law a compression in LAMMPS through every phi of the campaign.
+
+
+rule packing:
+    output:
+        data=PACKING_LS,
+    log:
+        LOGS + "/packings/seed~{seed}/ls.log",
+    benchmark:
+        BENCH + "/packings/seed~{seed}/ls.tsv"
+    params:
+        n_particles=config["n_particles"],
+        polydispersity=config["polydispersity"],
+        distribution=config["radius_distribution"],
+        growth_rate=config["packing"]["growth_rate"],
+        seed=lambda wildcards: int(wildcards.seed),
+    script:
+        "../scripts/packing.py"
+
+
+def compress_law(wildcards):
+    return law_args(wildcards.law)
+
+
+rule compress:
+    input:
+        data=PACKING_LS,
+    output:
+        packings=expand(PACKING, phi=PHIS, allow_missing=True),
+    log:
+        LOGS + "/packings/law~{law}/seed~{seed}/compress.log",
+    benchmark:
+        BENCH + "/packings/law~{law}/seed~{seed}/compress.tsv"
+    params:
+        law=compress_law,
+        targets=" ".join(PHIS),
+        outdir=RESULTS + "/packings/law~{law}/seed~{seed}",
+        dphi=config["packing"]["dphi"],
+        ftol_rel=config["packing"]["ftol_rel"],
+    shell:
+        f"{LMP} -in lammps_inputs/in.compress"
+        " -var inputs lammps_inputs"
+        " -var data_in {input.data}"
+        " -var law '{params.law}'"
+        " -var target {params.targets}"
+        " -var outdir {params.outdir}"
+        " -var dphi {params.dphi}"
+        " -var ftol_rel {params.ftol_rel}"
+        " -log none"
+        " > {log} 2>&1"
+        " || {{ echo 'compression law={wildcards.law} seed={wildcards.seed} failed:' $(grep -m1 ERROR {log} || tail -n1 {log}) >&2; exit 1; }}"

@@ -1,0 +1,97 @@
+# Stage 3: steady shear per (law, near-field model, phi, rate, seed), then
+# its HDF5 time series. A run killed midway resumes from its checkpoint
+# (restart.lmp, kept beside the outputs with a signature of its inputs).
+
+
+def shear_law(wildcards):
+    return law_args(wildcards.law)
+
+
+def shear_nearfield(wildcards):
+    return nearfield_args(wildcards.nearfield)
+
+
+def shear_runtime(wildcards, attempt):
+    """Minutes: measured cost ~ 2.6e-5/x s per strain unit per 1000 particles (MODEL.md)."""
+    x = float(wildcards.rate) if RATE_UNITS == "G" else float(wildcards.rate) / 0.01
+    seconds = max(0.6, 2.6e-5 / x) * SHEAR["strain_total"] * config["n_particles"] / 1000
+    return int(10 + 3 * seconds / 60 * attempt)
+
+
+rule shear:
+    input:
+        unpack(shear_inputs),
+    output:
+        stress=RUN_DIR + "/stress.txt",
+        final=RUN_DIR + "/final.data",
+    log:
+        RUN_DIR.replace(RESULTS, LOGS) + "/lammps.log",
+    benchmark:
+        RUN_DIR.replace(RESULTS, BENCH) + "/lammps.tsv"
+    params:
+        law=shear_law,
+        nearfield=shear_nearfield,
+        rate=rate_estar,
+        outdir=RUN_DIR,
+        strain_total=SHEAR["strain_total"],
+        strain_sample=SHEAR.get("strain_sample", 0.02),
+        strain_restart=SHEAR.get("strain_restart", 1.0),
+        dt_safety=SHEAR.get("dt_safety", 0.5),
+        fphi=SHEAR.get("fphi", 0.01),
+    resources:
+        runtime=shear_runtime,
+    shell:
+        # resume only a checkpoint of this very run: same start state and parameters
+        "sig=\"$(md5sum < {input.start} | cut -c1-32) {params.law} {params.nearfield} {params.rate}"
+        " {params.strain_sample} {params.fphi}\"; "
+        "resume=0; "
+        "if [ -f {params.outdir}/restart.lmp ] && [ -f {params.outdir}/samples.txt ]"
+        " && [ \"$(cat {params.outdir}/signature 2>/dev/null)\" = \"$sig\" ]; then resume=1; fi; "
+        "echo \"$sig\" > {params.outdir}/signature; "
+        f"{LMP} -in lammps_inputs/in.shear"
+        " -var data_in {input.start}"
+        " -var law '{params.law}'"
+        " -var nearfield '{params.nearfield}'"
+        " -var rate {params.rate}"
+        " -var strain_total {params.strain_total}"
+        " -var strain_sample {params.strain_sample}"
+        " -var strain_restart {params.strain_restart}"
+        " -var dt_safety {params.dt_safety}"
+        " -var fphi {params.fphi}"
+        " -var outdir {params.outdir}"
+        " -var resume $resume"
+        " -log none"
+        " > {log} 2>&1"
+        " || {{ echo 'shear run law={wildcards.law} nearfield={wildcards.nearfield}"
+        " phi={wildcards.phi} rate={wildcards.rate} seed={wildcards.seed} failed:'"
+        " $(grep -m1 ERROR {log} || tail -n1 {log}) >&2; exit 1; }}; "
+        "mv {params.outdir}/samples.txt {output.stress}; "
+        "rm -f {params.outdir}/restart.lmp {params.outdir}/signature"
+
+
+def timeseries_params(wildcards):
+    return {
+        "law": wildcards.law,
+        "nearfield": wildcards.nearfield,
+        "phi": float(wildcards.phi),
+        "rate": float(wildcards.rate),
+        "rate_units": RATE_UNITS,
+        "seed": int(wildcards.seed),
+        "n_particles": config["n_particles"],
+    }
+
+
+rule timeseries:
+    input:
+        unpack(shear_inputs),
+        stress=RUN_DIR + "/stress.txt",
+    output:
+        timeseries=RUN_DIR + "/stress.h5",
+    log:
+        RUN_DIR.replace(RESULTS, LOGS) + "/timeseries.log",
+    params:
+        run=timeseries_params,
+        rate_estar=rate_estar,
+        config=config,
+    script:
+        "../scripts/timeseries.py"

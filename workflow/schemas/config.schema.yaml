@@ -1,0 +1,204 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  Configuration of an SPG flow campaign. Units: mean radius R = 1, contact
+  modulus E* = 1, solvent viscosity eta_s = 1.
+type: object
+additionalProperties: false
+required: [campaign, n_particles, polydispersity, radius_distribution, seeds, laws, phi,
+           packing, statics, shear, nearfield, ordering]
+properties:
+  campaign:
+    description: >
+      Name of the campaign: results go to results/<campaign>/. Letters, digits,
+      '-' and '_' only, so that it can never escape results/ or reach a shell.
+    type: string
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
+    default: default
+  n_particles:
+    description: Number of particles N.
+    type: integer
+    minimum: 16
+    maximum: 1000000
+    default: 200
+  polydispersity:
+    description: Standard deviation / mean of the radii.
+    type: number
+    minimum: 0.0
+    maximum: 0.4
+    default: 0.2
+  radius_distribution:
+    description: Shape of the radius distribution.
+    type: string
+    enum: [uniform, lognormal, gaussian]
+    default: uniform
+  seeds:
+    description: Seeds of the independent packings (at least two for error bars).
+    type: array
+    items: {type: integer, minimum: 0, maximum: 2147483647}
+    minItems: 1
+    uniqueItems: true
+  laws:
+    description: >
+      Elastic force laws: power laws eps^n with n = 1.5 (Hertz), 3, 5, and the
+      piecewise generalized Hertz law.
+    type: array
+    items:
+      type: string
+      enum: [power1.5, power3, power5, piecewise]
+    minItems: 1
+    uniqueItems: true
+  phi:
+    description: Volume fractions of the statics and flow curves, above close packing.
+    type: array
+    items: {type: number, exclusiveMinimum: 0.64, maximum: 0.95}
+    minItems: 1
+    uniqueItems: true
+  packing:
+    description: Hard-sphere growth and compression into the soft regime.
+    type: object
+    additionalProperties: false
+    required: [growth_rate, dphi, ftol_rel]
+    properties:
+      growth_rate:
+        description: Dimensionless Lubachevsky-Stillinger growth rate.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 1.0
+        default: 0.1
+      dphi:
+        description: Largest step in phi between two relaxations of the compression.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 0.05
+        default: 0.02
+      ftol_rel:
+        description: Net-force tolerance of the relaxations, relative to the mean contact force.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 1.0e-3
+        default: 1.0e-7
+  statics:
+    description: Quasi-static deformations that measure the shear modulus.
+    type: object
+    additionalProperties: false
+    required: [ddelta, dgamma, nsteps]
+    properties:
+      ddelta:
+        description: Increment of the uniaxial extension ratio delta.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 0.05
+        default: 1.0e-4
+      dgamma:
+        description: Increment of the simple-shear strain gamma.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 0.05
+        default: 1.0e-4
+      nsteps:
+        description: Number of increments of each deformation.
+        type: integer
+        minimum: 2
+        maximum: 50
+        default: 3
+      rattler_contacts:
+        description: Particles with fewer contacts are rattlers (removed recursively).
+        type: integer
+        minimum: 1
+        maximum: 12
+        default: 4
+  shear:
+    description: Steady-shear runs.
+    type: object
+    additionalProperties: false
+    required: [rate_units, rates, strain_total, strain_steady]
+    properties:
+      rate_units:
+        description: >
+          Units of the rates: 'Estar' for eta_s*gdot/E*, 'G' for eta_s*gdot/G, with G
+          the mean over seeds of the statics of the same (law, phi).
+        type: string
+        enum: [Estar, G]
+        default: G
+      rates:
+        description: Shear rates in the units of rate_units, all positive.
+        type: array
+        items: {type: number, exclusiveMinimum: 0.0, maximum: 1.0}
+        minItems: 1
+        uniqueItems: true
+      strain_total:
+        description: Total strain of each run (paper 100).
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 10000
+        default: 5
+      strain_steady:
+        description: The average is over the last strain_steady strain units (paper 80).
+        type: number
+        exclusiveMinimum: 0.0
+        default: 3
+      strain_sample:
+        description: Strain between two stress samples.
+        type: number
+        exclusiveMinimum: 0.0
+        default: 0.02
+      strain_restart:
+        description: Strain between two checkpoints.
+        type: number
+        exclusiveMinimum: 0.0
+        default: 1.0
+      dt_safety:
+        description: Time step as a fraction of the stability bound of the contacts.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 1.0
+        default: 0.5
+      fphi:
+        description: Hindered-settling factor f_phi of the far-field drag.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 1.0
+        default: 0.01
+      chain_rates:
+        description: >
+          Start each rate from the end state of the next higher rate instead of the
+          quiescent packing, which saves the start-up transient.
+        type: boolean
+        default: true
+  nearfield:
+    description: The near-field comparison (paper Fig. 4), run in addition to the plain flow curves.
+    type: object
+    additionalProperties: false
+    required: [law, ehd_phi, mu, mu_phi]
+    properties:
+      law:
+        description: Force law of the near-field runs; must also be listed in laws.
+        type: string
+        enum: [power1.5, power3, power5, piecewise]
+        default: piecewise
+      ehd_phi:
+        description: Volume fractions with elastohydrodynamic drag on (each must be in phi).
+        type: array
+        items: {type: number, exclusiveMinimum: 0.64, maximum: 0.95}
+        uniqueItems: true
+      mu:
+        description: Sliding-friction coefficients (mu = 0 is the plain run).
+        type: array
+        items: {type: number, exclusiveMinimum: 0.0, maximum: 10.0}
+        uniqueItems: true
+      mu_phi:
+        description: Volume fractions of the friction series (each must be in phi).
+        type: array
+        items: {type: number, exclusiveMinimum: 0.64, maximum: 0.95}
+        uniqueItems: true
+  ordering:
+    description: Detection of shear-induced layering, which keeps a run out of the fits.
+    type: object
+    additionalProperties: false
+    required: [threshold]
+    properties:
+      threshold:
+        description: Layering score above which a run is flagged as ordered.
+        type: number
+        exclusiveMinimum: 0.0
+        default: 0.1

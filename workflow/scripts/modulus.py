@@ -1,0 +1,22 @@
+"""Snakemake adapter: statics of every seed of one (law, phi) -> modulus.json."""
+
+import logging
+
+from analysis.campaign import modulus_summary, statics_record
+from analysis.io import read_contacts, write_json
+from analysis.lammps_data import read_statics_protocol
+
+logging.basicConfig(filename=snakemake.log[0], level=logging.INFO)
+records = []
+for seed, protocol, contacts in zip(
+    snakemake.params.seeds, snakemake.input.protocols, snakemake.input.contacts, strict=True
+):
+    record = statics_record(
+        read_statics_protocol(protocol),
+        read_contacts(contacts),
+        rattler_contacts=snakemake.params.rattler_contacts,
+    )
+    records.append({"law": snakemake.wildcards.law, "phi": float(snakemake.wildcards.phi),
+                    "seed": int(seed), **record})
+    logging.info("seed %s: %s", seed, record)
+write_json(snakemake.output.modulus, {**modulus_summary(records), "seeds": records})
