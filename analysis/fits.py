@@ -5,8 +5,12 @@ the t distribution with n - p degrees of freedom, and the reduced chi-square.
 
 Weighting: with ``sigma`` (standard deviations of y, shape (n,)) the residuals are
 (f - y) / sigma and the covariance is taken as absolute, (J^T J)^-1 (``absolute_sigma=True`` in
-scipy's terms); without it the fit is unweighted and the covariance is scaled by the residual
-variance s^2 = sum (f - y)^2 / (n - p), which is then what ``chi2_red`` reports.
+scipy's terms; the phi fits also accept ``absolute_sigma=False`` for relative weights, the
+covariance then being scaled by chi2_red); without ``sigma`` the fit is unweighted and the
+covariance is scaled by the residual variance s^2 = sum (f - y)^2 / (n - p), which is then what
+``chi2_red`` reports. The 95% intervals use the t quantile with n - p degrees of freedom in
+every case; with exactly known sigma this is conservative (a normal quantile would do), with
+sigma estimated from a few seeds it is the safer choice.
 
 Models (x is phi for the statics, the shear rate or the reduced rate for the flow curves)
 
@@ -275,6 +279,7 @@ def _run(
     lower: np.ndarray,
     upper: np.ndarray,
     public: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+    absolute_sigma: bool = True,
 ) -> FitResult:
     """Fit the free entries ``free`` of the full parameter vector, starting from ``full0``.
 
@@ -315,7 +320,7 @@ def _run(
     _, singular, vt = np.linalg.svd(jac, full_matrices=False)
     if singular.size and singular.min() > singular.max() * 1e-12:
         cov_free = (vt.T / singular**2) @ vt
-        if sigma is None:
+        if sigma is None or not absolute_sigma:
             cov_free = cov_free * chi2_red
     else:
         cov_free = np.full((k, k), np.nan)
@@ -383,6 +388,7 @@ def fit_phi_power_law(
     sigma: np.ndarray | None = None,
     exponent: float | None = None,
     phi_c: float | None = None,
+    absolute_sigma: bool = True,
 ) -> FitResult:
     """Fit y = prefactor (phi - phi_c)^exponent, e.g. G = G0 (phi - phi_c)^gamma.
 
@@ -398,6 +404,9 @@ def fit_phi_power_law(
         Hold the exponent fixed (e.g. n - 1/2 for G with force exponent n).
     phi_c
         Hold the critical volume fraction fixed.
+    absolute_sigma
+        True: ``sigma`` are absolute standard deviations. False: only relative weights (e.g.
+        sigma = y for a constant relative error); the covariance is then scaled by chi2_red.
 
     Returns
     -------
@@ -437,7 +446,8 @@ def fit_phi_power_law(
     upper_phi_c = phi.min() - 1e-9
     lower = np.array([0.0, 0.0, 0.0])
     upper = np.array([np.inf, upper_phi_c, 20.0])
-    return _run("phi_power_law", phi, y, s, _power, free, best[1], lower, upper)
+    return _run("phi_power_law", phi, y, s, _power, free, best[1], lower, upper,
+                absolute_sigma=absolute_sigma)
 
 
 def fit_contacts(
@@ -446,6 +456,7 @@ def fit_contacts(
     sigma: np.ndarray | None = None,
     Z_c: float | None = None,
     phi_c: float | None = None,
+    absolute_sigma: bool = True,
 ) -> FitResult:
     """Fit Z = Z_c + prefactor (phi - phi_c)^exponent (Z - Z_c = Z0 (phi - phi_c)^zeta).
 
@@ -462,6 +473,8 @@ def fit_contacts(
         (then four free parameters need at least five points).
     phi_c
         Hold phi_c fixed.
+    absolute_sigma
+        As for :func:`fit_phi_power_law`.
 
     Returns
     -------
@@ -500,7 +513,8 @@ def fit_contacts(
     upper = np.array([max(Z.min(), _TINY), np.inf, phi.min() - 1e-9, 5.0])
     if Z_c is None:
         best[1][0] = float(np.clip(best[1][0], 0.0, Z.min()))
-    return _run("contacts", phi, Z, s, _contacts, free, best[1], lower, upper)
+    return _run("contacts", phi, Z, s, _contacts, free, best[1], lower, upper,
+                absolute_sigma=absolute_sigma)
 
 
 def fit_overlap(
@@ -508,6 +522,7 @@ def fit_overlap(
     eps: np.ndarray,
     sigma: np.ndarray | None = None,
     phi_c: float | None = None,
+    absolute_sigma: bool = True,
 ) -> FitResult:
     """Fit eps = prefactor (phi - phi_c) (eps = eps0 (phi - phi_c)): a straight line.
 
@@ -521,6 +536,8 @@ def fit_overlap(
         Shape (n,): standard deviations of eps, or None.
     phi_c
         Hold phi_c fixed.
+    absolute_sigma
+        As for :func:`fit_phi_power_law`.
 
     Returns
     -------
@@ -542,7 +559,8 @@ def fit_overlap(
         start = np.array([coef[0], phi_c])
     lower = np.array([-np.inf, -np.inf])
     upper = np.array([np.inf, np.inf])
-    return _run("overlap", phi, eps, s, _overlap, free, start, lower, upper)
+    return _run("overlap", phi, eps, s, _overlap, free, start, lower, upper,
+                absolute_sigma=absolute_sigma)
 
 
 # --------------------------------------------------------------------------------------------

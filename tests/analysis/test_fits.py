@@ -1,0 +1,231 @@
+"""Fits recover known parameters from seeded synthetic data, inside their 95% intervals."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from analysis.errors import (
+    BelowCriticalError,
+    InvalidSigmaError,
+    InvalidValueError,
+    NonFiniteDataError,
+    ShapeMismatchError,
+    TooFewPointsError,
+)
+from analysis.fits import (
+    EXPERIMENTAL_MICROGEL,
+    FitResult,
+    experimental_master_curve,
+    fit_contacts,
+    fit_herschel_bulkley,
+    fit_master_curve,
+    fit_overlap,
+    fit_phi_power_law,
+)
+
+
+def assert_covers(result: FitResult, truth: dict[str, float]) -> None:
+    for name, value in truth.items():
+        lo, hi = result.interval(name)
+        assert lo <= value <= hi, f"{name}={value} outside [{lo}, {hi}] of {result.model}"
+
+
+# ------------------------------------------------------------------------------------------
+# Herschel-Bulkley and master curves
+
+HB_CASES = [
+    # (yield, k, m, n_points, relative noise)
+    (0.02, 0.5, 0.45, 8, 0.03),
+    (0.02, 0.5, 0.45, 5, 0.03),
+    (0.1, 2.0, 0.3, 6, 0.05),
+    (0.005, 0.05, 0.8, 7, 0.02),
+    (1e-4, 1e-3, 0.5, 5, 0.02),
+]
+
+
+@pytest.mark.parametrize(("yy", "k", "m", "n", "noise"), HB_CASES)
+@pytest.mark.parametrize("weighted", [True, False])
+def test_herschel_bulkley_recovers_parameters(rng, yy, k, m, n, noise, weighted):
+    rate = np.logspace(-6, -1, n)
+    y_true = yy + k * rate**m
+    sd = noise * y_true
+    y = y_true + rng.normal(0.0, sd)
+    result = fit_herschel_bulkley(rate, y, sd if weighted else None)
+    assert result.names == ("yield", "k", "m")
+    assert result.n_points == n and result.weighted is weighted
+    assert_covers(result, {"yield": yy, "k": k, "m": m})
+    np.testing.assert_allclose(result.predict(rate), y_true, rtol=5 * noise)
+
+
+def test_herschel_bulkley_interval_coverage():
+    """Over 100 seeded replicas the intervals hold the truth at least ~95% of the time.
+
+    With the standard deviations known exactly, intervals from the t distribution (n - p = 3
+    degrees of freedom) are conservative, so coverage can exceed 95%.
+    """
+    rng = np.random.default_rng(11)
+    rate = np.logspace(-5, -1, 6)
+    truth = np.array([0.02, 0.5, 0.45])
+    y_true = truth[0] + truth[1] * rate ** truth[2]
+    sd = 0.04 * y_true
+    hits = np.zeros(3)
+    replicas = 100
+    for _ in range(replicas):
+        result = fit_herschel_bulkley(rate, y_true + rng.normal(0.0, sd), sd)
+        hits += (result.ci95[:, 0] <= truth) & (truth <= result.ci95[:, 1])
+    assert np.all(hits / replicas >= 0.9)
+
+
+def test_herschel_bulkley_zero_yield_at_bound(rng):
+    rate = np.logspace(-6, -1, 7)
+    y = 0.3 * rate**0.8 * (1 + 0.02 * rng.normal(size=7))
+    result = fit_herschel_bulkley(rate, y, 0.02 * 0.3 * rate**0.8)
+    assert result.get("yield") >= 0.0
+    assert_covers(result, {"yield": 0.0, "m": 0.8})
+
+
+def test_herschel_bulkley_fixed_yield(rng):
+    rate = np.logspace(-6, -1, 6)
+    y_true = 0.02 + 0.5 * rate**0.45
+    result = fit_herschel_bulkley(rate, y_true * (1 + 0.02 * rng.normal(size=6)),
+                                  yield_fixed=0.02)
+    assert result.names == ("k", "m") and result.fixed == {"yield": 0.02}
+    assert result.get("yield") == 0.02
+    assert_covers(result, {"k": 0.5, "m": 0.45})
+    assert np.isnan(result.interval("yield")[0])
+
+
+@pytest.mark.parametrize(("offset", "k", "m"), [(1.0, 150.0, 0.45), (1.0, 40.0, 0.6)])
+def test_master_curve_fixed_offset(rng, offset, k, m):
+    x = np.logspace(-7, -2, 12)
+    y_true = offset + k * x**m
+    sd = 0.03 * y_true
+    result = fit_master_curve(x, y_true + rng.normal(0.0, sd), sd, offset=1.0)
+    assert result.names == ("k", "m")
+    assert_covers(result, {"k": k, "m": m})
+
+
+@pytest.mark.parametrize(("offset", "k", "m"), [(0.5, 20.0, 0.5), (2.0, 300.0, 0.4)])
+def test_master_curve_free_offset(rng, offset, k, m):
+    x = np.logspace(-7, -2, 10)
+    y_true = offset + k * x**m
+    sd = 0.03 * y_true
+    result = fit_master_curve(x, y_true + rng.normal(0.0, sd), sd)
+    assert_covers(result, {"offset": offset, "k": k, "m": m})
+
+
+def test_experimental_master_curve():
+    assert EXPERIMENTAL_MICROGEL == (1.0, 150.0, 0.45)
+    np.testing.assert_allclose(experimental_master_curve(np.array([0.0, 1e-4])),
+                               [1.0, 1.0 + 150.0 * 1e-4**0.45])
+
+
+# ------------------------------------------------------------------------------------------
+# fits versus phi
+
+
+@pytest.mark.parametrize(("gamma", "G0"), [(1.0, 0.4), (2.5, 2.0), (4.5, 30.0)])
+@pytest.mark.parametrize("fixed", [True, False])
+def test_phi_power_law(rng, gamma, G0, fixed):
+    phi = np.linspace(0.70, 0.90, 9)
+    phi_c = 0.64
+    y_true = G0 * (phi - phi_c) ** gamma
+    sd = 0.01 * y_true
+    y = y_true + rng.normal(0.0, sd)
+    result = fit_phi_power_law(phi, y, sd, exponent=gamma if fixed else None)
+    truth = {"prefactor": G0, "phi_c": phi_c} | ({} if fixed else {"exponent": gamma})
+    assert_covers(result, truth)
+    assert result.get("exponent") == (gamma if fixed else result.params[-1])
+
+
+def test_phi_power_law_unweighted_few_points(rng):
+    phi = np.array([0.70, 0.75, 0.80, 0.85, 0.90])
+    y_true = 0.3 * (phi - 0.64) ** 1.0
+    result = fit_phi_power_law(phi, y_true * (1 + 0.01 * rng.normal(size=5)), exponent=1.0)
+    assert_covers(result, {"prefactor": 0.3, "phi_c": 0.64})
+
+
+@pytest.mark.parametrize(("Z_c", "Z0", "zeta"), [(6.0, 8.0, 0.5), (6.0, 5.0, 0.7)])
+def test_contacts_fixed_Zc(rng, Z_c, Z0, zeta):
+    phi = np.linspace(0.70, 0.90, 7)
+    Z_true = Z_c + Z0 * (phi - 0.64) ** zeta
+    sd = np.full(7, 0.03)
+    result = fit_contacts(phi, Z_true + rng.normal(0.0, sd), sd, Z_c=Z_c)
+    assert result.names == ("prefactor", "phi_c", "exponent")
+    assert_covers(result, {"prefactor": Z0, "phi_c": 0.64, "exponent": zeta})
+
+
+def test_contacts_free_Zc(rng):
+    phi = np.linspace(0.66, 0.90, 13)
+    Z_true = 6.0 + 8.0 * (phi - 0.64) ** 0.5
+    sd = np.full(phi.size, 0.002)
+    result = fit_contacts(phi, Z_true + rng.normal(0.0, sd), sd)
+    assert result.names == ("Z_c", "prefactor", "phi_c", "exponent")
+    assert_covers(result, {"Z_c": 6.0, "prefactor": 8.0, "phi_c": 0.64, "exponent": 0.5})
+
+
+@pytest.mark.parametrize(("eps0", "phi_c"), [(0.5, 0.64), (1.2, 0.66)])
+@pytest.mark.parametrize("weighted", [True, False])
+def test_overlap(rng, eps0, phi_c, weighted):
+    phi = np.linspace(0.70, 0.90, 6)
+    sd = np.full(6, 0.002)
+    eps = eps0 * (phi - phi_c) + rng.normal(0.0, sd)
+    result = fit_overlap(phi, eps, sd if weighted else None)
+    assert_covers(result, {"prefactor": eps0, "phi_c": phi_c})
+
+
+# ------------------------------------------------------------------------------------------
+# the result object and failures
+
+
+def test_fit_result_is_frozen(rng):
+    rate = np.logspace(-5, -1, 5)
+    result = fit_herschel_bulkley(rate, 0.1 + rate**0.5)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.model = "other"  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        result.params[0] = 1.0
+    assert result.ci95.shape == (3, 2) and result.cov.shape == (3, 3)
+    record = result.as_dict()
+    assert {"yield", "yield_lo", "yield_hi", "k_stderr", "m", "n_points", "chi2_red"} <= set(
+        record)
+    with pytest.raises(KeyError):
+        result.get("phi_c")
+
+
+@pytest.mark.parametrize(
+    ("call", "error"),
+    [
+        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1], [1.0, 2.0, 3.0]), TooFewPointsError),
+        (lambda: fit_herschel_bulkley([1e-3, 1e-2, np.nan, 1.0], [1, 2, 3, 4]),
+         NonFiniteDataError),
+        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1, 1.0], [1, 2, np.inf, 4]),
+         NonFiniteDataError),
+        (lambda: fit_herschel_bulkley([0.0, 1e-2, 1e-1, 1.0], [1, 2, 3, 4]), InvalidValueError),
+        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1, 1.0], [1, 2, 3, 4], [1, 0, 1, 1]),
+         InvalidSigmaError),
+        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1], [1, 2, 3, 4]), ShapeMismatchError),
+        (lambda: fit_master_curve([1e-3, 1e-2, 1e-1], [1, 2, 3], offset=1.0), None),
+        (lambda: fit_phi_power_law([0.7, 0.8, 0.9], [0.1, 0.2, 0.3]), TooFewPointsError),
+        (lambda: fit_phi_power_law([0.7, 0.8, 0.9], [0.1, 0.2, 0.3], exponent=1.0,
+                                   phi_c=0.95), BelowCriticalError),
+        (lambda: fit_contacts([0.7, 0.75, 0.8, 0.85], [6.5, 7, 7.5, 8]), TooFewPointsError),
+        (lambda: fit_overlap([0.7, 0.8, 0.9], [0.1, np.nan, 0.2]), NonFiniteDataError),
+        (lambda: fit_overlap([0.7, 0.8, 0.9], [0.1, 0.15, 0.2], phi_c=0.8), BelowCriticalError),
+    ],
+)
+def test_failures_raise_specific_errors(call, error):
+    if error is None:
+        assert call().n_points == 3  # two free parameters, three points: enough
+        return
+    with pytest.raises(error):
+        call()
+
+
+def test_below_critical_error_carries_values():
+    with pytest.raises(BelowCriticalError) as info:
+        fit_overlap([0.7, 0.8, 0.9], [0.1, 0.15, 0.2], phi_c=0.85)
+    assert info.value.phi_c == 0.85 and info.value.phi == (0.7, 0.8)
