@@ -31,6 +31,7 @@ shear:
   strain_sample: 0.02        # strain between two stress samples
   strain_restart: 1.0        # strain between two checkpoints
   dt_safety: 0.5             # time step / stability bound of the contacts
+  strain_step_max: 1.0e-3    # and at most this strain per step
   fphi: 0.01                 # hindered-settling factor of the far-field drag
   chain_rates: true          # each rate starts from the end of the next higher one
 

@@ -23,6 +23,7 @@ shear:
   strain_sample: 0.02
   strain_restart: 0.5
   dt_safety: 0.5
+  strain_step_max: 1.0e-3
   fphi: 0.01
   chain_rates: true
 nearfield:

@@ -37,16 +37,18 @@ rule shear:
         strain_sample=SHEAR.get("strain_sample", 0.02),
         strain_restart=SHEAR.get("strain_restart", 1.0),
         dt_safety=SHEAR.get("dt_safety", 0.5),
+        strain_step_max=SHEAR.get("strain_step_max", 1.0e-3),
         fphi=SHEAR.get("fphi", 0.01),
     resources:
         runtime=shear_runtime,
     shell:
         # resume only a checkpoint of this very run: same start state and parameters
         "sig=\"$(md5sum < {input.start} | cut -c1-32) {params.law} {params.nearfield} {params.rate}"
-        " {params.strain_sample} {params.fphi}\"; "
+        " {params.strain_sample} {params.fphi} {params.dt_safety} {params.strain_step_max}\"; "
         "resume=0; "
         "if [ -f {params.outdir}/restart.lmp ] && [ -f {params.outdir}/samples.txt ]"
-        " && [ \"$(cat {params.outdir}/signature 2>/dev/null)\" = \"$sig\" ]; then resume=1; fi; "
+        " && [ \"$(cat {params.outdir}/signature 2>/dev/null)\" = \"$sig\" ]; then resume=1;"
+        " else rm -f {params.outdir}/restart.lmp {params.outdir}/samples.txt; fi; "
         "echo \"$sig\" > {params.outdir}/signature; "
         f"{LMP} -in lammps_inputs/in.shear"
         " -var data_in {input.start}"
@@ -57,6 +59,7 @@ rule shear:
         " -var strain_sample {params.strain_sample}"
         " -var strain_restart {params.strain_restart}"
         " -var dt_safety {params.dt_safety}"
+        " -var strain_step_max {params.strain_step_max}"
         " -var fphi {params.fphi}"
         " -var outdir {params.outdir}"
         " -var resume $resume"

@@ -153,6 +153,14 @@ properties:
         exclusiveMinimum: 0.0
         maximum: 1.0
         default: 0.5
+      strain_step_max:
+        description: >
+          Largest strain per time step: at high rates the time step is cut so that the
+          affine displacement of neighbours per step stays small compared with their overlaps.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 0.1
+        default: 1.0e-3
       fphi:
         description: Hindered-settling factor f_phi of the far-field drag.
         type: number
