@@ -26,6 +26,11 @@ def check_config(cfg):
                 f"config key 'nearfield.{key}' has phi {extra} not in 'phi' {sorted(phis)}"
             )
     sh = cfg["shear"]
+    unknown = sorted(set(sh.get("law_rates", {})) - set(cfg["laws"]))
+    if unknown:
+        raise ValueError(
+            f"config key 'shear.law_rates' names laws {unknown} not in 'laws' {cfg['laws']}"
+        )
     if sh["strain_steady"] >= sh["strain_total"]:
         raise ValueError(
             f"config key 'shear.strain_steady' = {sh['strain_steady']} must be smaller than "
@@ -39,6 +44,9 @@ check_config(config)
 _venv_lmp = Path(sys.executable).parent / "lmp"
 LMP = str(_venv_lmp) if _venv_lmp.exists() else (shutil.which("lmp") or "lmp")
 
+# inputs live in the repository, results in the working directory (--directory)
+INPUTS = str(Path(workflow.basedir) / "lammps_inputs")
+
 CAMPAIGN = config["campaign"]
 RESULTS = f"results/{CAMPAIGN}"
 LOGS = f"logs/{CAMPAIGN}"
@@ -48,8 +56,13 @@ RATE_UNITS = SHEAR["rate_units"]
 PHIS = sorted(fmt(p) for p in config["phi"])
 SEEDS = [str(s) for s in config["seeds"]]
 LAWS = list(config["laws"])
-# highest rate first: with chain_rates each rate starts from the previous one
-RATES = [fmt(r) for r in sorted(SHEAR["rates"], reverse=True)]
+
+
+def rates_for(law):
+    """The rates of a law, highest first (with chain_rates each starts from the previous one)."""
+    rates = SHEAR.get("law_rates", {}).get(law, SHEAR["rates"])
+    return [fmt(r) for r in sorted(rates, reverse=True)]
+
 
 wildcard_constraints:
     law=r"power[0-9.]+|piecewise",
@@ -81,8 +94,7 @@ def law_phis(law):
 def flow_grid():
     """Every shear run as a dict of wildcards: the plain flow curves and the near-field series."""
     runs = [
-        dict(law=law, nearfield="none", phi=phi)
-        for law, phi in product(LAWS, PHIS)
+        dict(law=law, nearfield="none", phi=phi) for law, phi in product(LAWS, PHIS)
     ]
     nf = config["nearfield"]
     runs += [dict(law=nf["law"], nearfield="ehd", phi=fmt(p)) for p in nf["ehd_phi"]]
@@ -90,23 +102,40 @@ def flow_grid():
         dict(law=nf["law"], nearfield=f"mu{fmt(mu)}", phi=fmt(p))
         for mu, p in product(nf["mu"], nf["mu_phi"])
     ]
-    return [dict(run, rate=rate, seed=seed) for run in runs for rate in RATES for seed in SEEDS]
+    return [
+        dict(run, rate=rate, seed=seed)
+        for run in runs
+        for rate in rates_for(run["law"])
+        for seed in SEEDS
+    ]
 
 
 # ---- path patterns (Paramspace style: one folder level per grid axis)
 
-PACKING_LS = RESULTS + "/packings/seed~{seed}/ls.data"
-PACKING = RESULTS + "/packings/law~{law}/seed~{seed}/phi~{phi}/packing.data"
-STATICS_DIR = RESULTS + "/statics/law~{law}/phi~{phi}/seed~{seed}"
-MODULUS = RESULTS + "/statics/law~{law}/phi~{phi}/modulus.json"
-RUN_DIR = (
-    RESULTS
-    + "/shear/law~{law}/nearfield~{nearfield}/phi~{phi}/rate_"
-    + RATE_UNITS
-    + "~{rate}/seed~{seed}"
+
+def res(path):
+    """A path under the campaign's results."""
+    return f"{RESULTS}/{path}"
+
+
+def logged(path):
+    """The log (or benchmark) path mirroring a results path."""
+    return path.replace(RESULTS, LOGS, 1)
+
+
+def benched(path):
+    return path.replace(RESULTS, BENCH, 1)
+
+
+PACKING_LS = res("packings/seed~{seed}/ls.data")
+PACKING = res("packings/law~{law}/seed~{seed}/phi~{phi}/packing.data")
+STATICS_DIR = res("statics/law~{law}/phi~{phi}/seed~{seed}")
+MODULUS = res("statics/law~{law}/phi~{phi}/modulus.json")
+RUN_DIR = res(
+    f"shear/law~{{law}}/nearfield~{{nearfield}}/phi~{{phi}}/rate_{RATE_UNITS}~{{rate}}/seed~{{seed}}"
 )
-TABLES = RESULTS + "/tables"
-FIGURES = RESULTS + "/figures"
+TABLES = res("tables")
+FIGURES = res("figures")
 
 FIGURE_NAMES = [
     "fig2_modulus",
@@ -120,15 +149,10 @@ FIGURE_NAMES = [
 
 
 def statics_points():
-    return [dict(law=law, phi=phi, seed=seed) for law, phi, seed in product(LAWS, PHIS, SEEDS)]
-
-
-def all_statics():
-    return [STATICS_DIR.format(**p) + "/statics.json" for p in statics_points()]
-
-
-def all_steady():
-    return [RUN_DIR.format(**r) + "/steady.json" for r in flow_grid()]
+    return [
+        dict(law=law, phi=phi, seed=seed)
+        for law, phi, seed in product(LAWS, PHIS, SEEDS)
+    ]
 
 
 def all_tables():
@@ -137,7 +161,9 @@ def all_tables():
 
 
 def all_figures():
-    return [f"{FIGURES}/{name}.{ext}" for name in FIGURE_NAMES for ext in ("png", "pdf")]
+    return [
+        f"{FIGURES}/{name}.{ext}" for name in FIGURE_NAMES for ext in ("png", "pdf")
+    ]
 
 
 # ---- input functions
@@ -145,9 +171,11 @@ def all_figures():
 
 def shear_start(wildcards):
     """The start configuration: the quiescent packing, or the end of the next higher rate."""
-    i = RATES.index(wildcards.rate)
+    rates = rates_for(wildcards.law)
+    i = rates.index(wildcards.rate)
     if SHEAR.get("chain_rates", True) and i > 0:
-        return RUN_DIR.format(**{**dict(wildcards), "rate": RATES[i - 1]}) + "/final.data"
+        previous = RUN_DIR.format(**{**dict(wildcards), "rate": rates[i - 1]})
+        return f"{previous}/final.data"
     return PACKING.format(law=wildcards.law, seed=wildcards.seed, phi=wildcards.phi)
 
 
@@ -167,8 +195,50 @@ def rate_estar(wildcards, input):
     return format(rate, ".10g")
 
 
-def modulus_inputs(wildcards):
-    return [
-        STATICS_DIR.format(law=wildcards.law, phi=wildcards.phi, seed=seed) + "/statics.json"
-        for seed in SEEDS
-    ]
+def law_params(wildcards):
+    return law_args(wildcards.law)
+
+
+def nearfield_params(wildcards):
+    return nearfield_args(wildcards.nearfield)
+
+
+def statics_files(name):
+    """Input function: the file ``name`` of the statics of every seed of a (law, phi)."""
+
+    def files(wildcards):
+        return [
+            f"{STATICS_DIR.format(law=wildcards.law, phi=wildcards.phi, seed=seed)}/{name}"
+            for seed in SEEDS
+        ]
+
+    return files
+
+
+def shear_runtime(wildcards, attempt):
+    """Minutes: measured cost ~ 2.6e-5/x s per strain unit per 1000 particles (MODEL.md)."""
+    x = float(wildcards.rate) if RATE_UNITS == "G" else float(wildcards.rate) / 0.01
+    seconds = (
+        max(0.6, 2.6e-5 / x) * SHEAR["strain_total"] * config["n_particles"] / 1000
+    )
+    return int(10 + 3 * seconds / 60 * attempt)
+
+
+def timeseries_params(wildcards):
+    return {
+        "law": wildcards.law,
+        "nearfield": wildcards.nearfield,
+        "phi": float(wildcards.phi),
+        "rate": float(wildcards.rate),
+        "rate_units": RATE_UNITS,
+        "seed": int(wildcards.seed),
+        "n_particles": config["n_particles"],
+    }
+
+
+def all_moduli():
+    return [MODULUS.format(law=law, phi=phi) for law, phi in product(LAWS, PHIS)]
+
+
+def all_run_files(name):
+    return [f"{RUN_DIR.format(**run)}/{name}" for run in flow_grid()]

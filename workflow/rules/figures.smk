@@ -3,19 +3,23 @@
 
 rule figure:
     input:
-        statics=TABLES + "/statics.csv",
-        flow_mean=TABLES + "/flow_mean.csv",
-        fits_statics=TABLES + "/fits_statics.csv",
-        fits_hb=TABLES + "/fits_hb.csv",
-        fits_master=TABLES + "/fits_master.csv",
+        statics=f"{TABLES}/statics.csv",
+        flow_mean=f"{TABLES}/flow_mean.csv",
+        fits_statics=f"{TABLES}/fits_statics.csv",
+        fits_hb=f"{TABLES}/fits_hb.csv",
+        fits_master=f"{TABLES}/fits_master.csv",
     output:
         png=report(
-            FIGURES + "/{figure}.png", caption="../report/{figure}.rst", category="Figures"
+            f"{FIGURES}/{{figure}}.png",
+            caption="../report/{figure}.rst",
+            category="Figures",
         ),
-        pdf=FIGURES + "/{figure}.pdf",
+        pdf=f"{FIGURES}/{{figure}}.pdf",
     log:
-        LOGS + "/figures/{figure}.log",
+        logged(f"{FIGURES}/{{figure}}.log"),
     wildcard_constraints:
         figure="|".join(FIGURE_NAMES),
+    conda:
+        "../envs/spg.yaml"
     script:
         "../scripts/figure.py"

@@ -4,27 +4,37 @@
 
 rule fit_statics:
     input:
-        statics=TABLES + "/statics.csv",
+        statics=f"{TABLES}/statics.csv",
     output:
         fits=report(
-            TABLES + "/fits_statics.csv", caption="../report/fits_statics.rst", category="Fits"
+            f"{TABLES}/fits_statics.csv",
+            caption="../report/fits_statics.rst",
+            category="Fits",
         ),
     log:
-        LOGS + "/tables/fits_statics.log",
+        logged(f"{TABLES}/fits_statics.log"),
+    conda:
+        "../envs/spg.yaml"
     script:
         "../scripts/fit_statics.py"
 
 
 rule fit_flow:
     input:
-        statics=TABLES + "/statics.csv",
-        flow_mean=TABLES + "/flow_mean.csv",
+        statics=f"{TABLES}/statics.csv",
+        flow_mean=f"{TABLES}/flow_mean.csv",
     output:
-        hb=report(TABLES + "/fits_hb.csv", caption="../report/fits_hb.rst", category="Fits"),
+        hb=report(
+            f"{TABLES}/fits_hb.csv", caption="../report/fits_hb.rst", category="Fits"
+        ),
         master=report(
-            TABLES + "/fits_master.csv", caption="../report/fits_master.rst", category="Fits"
+            f"{TABLES}/fits_master.csv",
+            caption="../report/fits_master.rst",
+            category="Fits",
         ),
     log:
-        LOGS + "/tables/fits_flow.log",
+        logged(f"{TABLES}/fits_flow.log"),
+    conda:
+        "../envs/spg.yaml"
     script:
         "../scripts/fit_flow.py"

@@ -6,9 +6,11 @@ rule packing:
     output:
         data=PACKING_LS,
     log:
-        LOGS + "/packings/seed~{seed}/ls.log",
+        logged(PACKING_LS.replace(".data", ".log")),
     benchmark:
-        BENCH + "/packings/seed~{seed}/ls.tsv"
+        benched(PACKING_LS.replace(".data", ".tsv"))
+    conda:
+        "../envs/spg.yaml"
     params:
         n_particles=config["n_particles"],
         polydispersity=config["polydispersity"],
@@ -19,28 +21,26 @@ rule packing:
         "../scripts/packing.py"
 
 
-def compress_law(wildcards):
-    return law_args(wildcards.law)
-
-
 rule compress:
     input:
         data=PACKING_LS,
     output:
         packings=expand(PACKING, phi=PHIS, allow_missing=True),
     log:
-        LOGS + "/packings/law~{law}/seed~{seed}/compress.log",
+        logged(res("packings/law~{law}/seed~{seed}/compress.log")),
     benchmark:
-        BENCH + "/packings/law~{law}/seed~{seed}/compress.tsv"
+        benched(res("packings/law~{law}/seed~{seed}/compress.tsv"))
+    conda:
+        "../envs/spg.yaml"
     params:
-        law=compress_law,
+        law=law_params,
         targets=" ".join(PHIS),
-        outdir=RESULTS + "/packings/law~{law}/seed~{seed}",
+        outdir=res("packings/law~{law}/seed~{seed}"),
         dphi=config["packing"]["dphi"],
         ftol_rel=config["packing"]["ftol_rel"],
     shell:
-        f"{LMP} -in lammps_inputs/in.compress"
-        " -var inputs lammps_inputs"
+        f"{LMP} -in {INPUTS}/in.compress"
+        f" -var inputs {INPUTS}"
         " -var data_in {input.data}"
         " -var law '{params.law}'"
         " -var target {params.targets}"
@@ -49,4 +49,5 @@ rule compress:
         " -var ftol_rel {params.ftol_rel}"
         " -log none"
         " > {log} 2>&1"
-        " || {{ echo 'compression law={wildcards.law} seed={wildcards.seed} failed:' $(grep -m1 ERROR {log} || tail -n1 {log}) >&2; exit 1; }}"
+        " || {{ echo 'compression law={wildcards.law} seed={wildcards.seed} failed:'"
+        " $(grep -m1 ERROR {log} || tail -n1 {log}) >&2; exit 1; }}"

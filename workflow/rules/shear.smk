@@ -3,34 +3,23 @@
 # (restart.lmp, kept beside the outputs with a signature of its inputs).
 
 
-def shear_law(wildcards):
-    return law_args(wildcards.law)
-
-
-def shear_nearfield(wildcards):
-    return nearfield_args(wildcards.nearfield)
-
-
-def shear_runtime(wildcards, attempt):
-    """Minutes: measured cost ~ 2.6e-5/x s per strain unit per 1000 particles (MODEL.md)."""
-    x = float(wildcards.rate) if RATE_UNITS == "G" else float(wildcards.rate) / 0.01
-    seconds = max(0.6, 2.6e-5 / x) * SHEAR["strain_total"] * config["n_particles"] / 1000
-    return int(10 + 3 * seconds / 60 * attempt)
-
-
 rule shear:
     input:
         unpack(shear_inputs),
     output:
-        stress=RUN_DIR + "/stress.txt",
-        final=RUN_DIR + "/final.data",
+        stress=f"{RUN_DIR}/stress.txt",
+        final=f"{RUN_DIR}/final.data",
     log:
-        RUN_DIR.replace(RESULTS, LOGS) + "/lammps.log",
+        logged(f"{RUN_DIR}/lammps.log"),
     benchmark:
-        RUN_DIR.replace(RESULTS, BENCH) + "/lammps.tsv"
+        benched(f"{RUN_DIR}/lammps.tsv")
+    conda:
+        "../envs/spg.yaml"
+    resources:
+        runtime=shear_runtime,
     params:
-        law=shear_law,
-        nearfield=shear_nearfield,
+        law=law_params,
+        nearfield=nearfield_params,
         rate=rate_estar,
         outdir=RUN_DIR,
         strain_total=SHEAR["strain_total"],
@@ -39,18 +28,16 @@ rule shear:
         dt_safety=SHEAR.get("dt_safety", 0.5),
         strain_step_max=SHEAR.get("strain_step_max", 1.0e-3),
         fphi=SHEAR.get("fphi", 0.01),
-    resources:
-        runtime=shear_runtime,
     shell:
         # resume only a checkpoint of this very run: same start state and parameters
-        "sig=\"$(md5sum < {input.start} | cut -c1-32) {params.law} {params.nearfield} {params.rate}"
-        " {params.strain_sample} {params.fphi} {params.dt_safety} {params.strain_step_max}\"; "
+        'sig="$(md5sum < {input.start} | cut -c1-32) {params.law} {params.nearfield} {params.rate}'
+        ' {params.strain_sample} {params.fphi} {params.dt_safety} {params.strain_step_max}"; '
         "resume=0; "
         "if [ -f {params.outdir}/restart.lmp ] && [ -f {params.outdir}/samples.txt ]"
-        " && [ \"$(cat {params.outdir}/signature 2>/dev/null)\" = \"$sig\" ]; then resume=1;"
+        ' && [ "$(cat {params.outdir}/signature 2>/dev/null)" = "$sig" ]; then resume=1;'
         " else rm -f {params.outdir}/restart.lmp {params.outdir}/samples.txt; fi; "
-        "echo \"$sig\" > {params.outdir}/signature; "
-        f"{LMP} -in lammps_inputs/in.shear"
+        'echo "$sig" > {params.outdir}/signature; '
+        f"{LMP} -in {INPUTS}/in.shear"
         " -var data_in {input.start}"
         " -var law '{params.law}'"
         " -var nearfield '{params.nearfield}'"
@@ -72,26 +59,16 @@ rule shear:
         "rm -f {params.outdir}/restart.lmp {params.outdir}/signature"
 
 
-def timeseries_params(wildcards):
-    return {
-        "law": wildcards.law,
-        "nearfield": wildcards.nearfield,
-        "phi": float(wildcards.phi),
-        "rate": float(wildcards.rate),
-        "rate_units": RATE_UNITS,
-        "seed": int(wildcards.seed),
-        "n_particles": config["n_particles"],
-    }
-
-
 rule timeseries:
     input:
         unpack(shear_inputs),
-        stress=RUN_DIR + "/stress.txt",
+        stress=f"{RUN_DIR}/stress.txt",
     output:
-        timeseries=RUN_DIR + "/stress.h5",
+        timeseries=f"{RUN_DIR}/stress.h5",
     log:
-        RUN_DIR.replace(RESULTS, LOGS) + "/timeseries.log",
+        logged(f"{RUN_DIR}/timeseries.log"),
+    conda:
+        "../envs/spg.yaml"
     params:
         run=timeseries_params,
         rate_estar=rate_estar,

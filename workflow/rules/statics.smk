@@ -6,21 +6,23 @@ rule statics:
     input:
         packing=PACKING,
     output:
-        protocol=STATICS_DIR + "/protocol.txt",
-        contacts=STATICS_DIR + "/contacts.dump",
+        protocol=f"{STATICS_DIR}/protocol.txt",
+        contacts=f"{STATICS_DIR}/contacts.dump",
     log:
-        STATICS_DIR.replace(RESULTS, LOGS) + "/lammps.log",
+        logged(f"{STATICS_DIR}/lammps.log"),
     benchmark:
-        STATICS_DIR.replace(RESULTS, BENCH) + "/lammps.tsv"
+        benched(f"{STATICS_DIR}/lammps.tsv")
+    conda:
+        "../envs/spg.yaml"
     params:
-        law=compress_law,
+        law=law_params,
         ftol_rel=config["packing"]["ftol_rel"],
         ddelta=config["statics"]["ddelta"],
         dgamma=config["statics"]["dgamma"],
         nsteps=config["statics"]["nsteps"],
     shell:
-        f"{LMP} -in lammps_inputs/in.statics"
-        " -var inputs lammps_inputs"
+        f"{LMP} -in {INPUTS}/in.statics"
+        f" -var inputs {INPUTS}"
         " -var data_in {input.packing}"
         " -var law '{params.law}'"
         " -var ftol_rel {params.ftol_rel}"
@@ -32,31 +34,20 @@ rule statics:
         " -log none"
         " > {log} 2>&1"
         " && rm -f {output.protocol}.ref.dump"
-        " || {{ echo 'statics law={wildcards.law} phi={wildcards.phi} seed={wildcards.seed} failed:' $(grep -m1 ERROR {log} || tail -n1 {log}) >&2; exit 1; }}"
-
-
-def statics_protocols(wildcards):
-    return [
-        STATICS_DIR.format(law=wildcards.law, phi=wildcards.phi, seed=seed) + "/protocol.txt"
-        for seed in SEEDS
-    ]
-
-
-def statics_contacts(wildcards):
-    return [
-        STATICS_DIR.format(law=wildcards.law, phi=wildcards.phi, seed=seed) + "/contacts.dump"
-        for seed in SEEDS
-    ]
+        " || {{ echo 'statics law={wildcards.law} phi={wildcards.phi} seed={wildcards.seed}"
+        " failed:' $(grep -m1 ERROR {log} || tail -n1 {log}) >&2; exit 1; }}"
 
 
 rule modulus:
     input:
-        protocols=statics_protocols,
-        contacts=statics_contacts,
+        protocols=statics_files("protocol.txt"),
+        contacts=statics_files("contacts.dump"),
     output:
         modulus=MODULUS,
     log:
-        MODULUS.replace(RESULTS, LOGS).replace(".json", ".log"),
+        logged(MODULUS.replace(".json", ".log")),
+    conda:
+        "../envs/spg.yaml"
     params:
         seeds=SEEDS,
         rattler_contacts=config["statics"].get("rattler_contacts", 4),

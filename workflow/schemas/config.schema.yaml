@@ -126,6 +126,18 @@ properties:
         items: {type: number, exclusiveMinimum: 0.0, maximum: 1.0}
         minItems: 1
         uniqueItems: true
+      law_rates:
+        description: >
+          Rates per law (same units), replacing 'rates' for the laws listed: the soft
+          laws need far lower eta_s*gdot/E* to reach their yield plateau.
+        type: object
+        additionalProperties: false
+        patternProperties:
+          "^(power1\\.5|power3|power5|piecewise)$":
+            type: array
+            items: {type: number, exclusiveMinimum: 0.0, maximum: 1.0}
+            minItems: 1
+            uniqueItems: true
       strain_total:
         description: Total strain of each run (paper 100).
         type: number

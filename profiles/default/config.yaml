@@ -1,4 +1,4 @@
-# Local execution (read by snakemake from workflow/profiles/default).
+# Local execution: snakemake reads profiles/default (beside the Snakefile) by default.
 # Threads, resources and the executor live here, not in the science config.
 cores: 2
 rerun-incomplete: true   # a killed shear run resumes from its checkpoint
