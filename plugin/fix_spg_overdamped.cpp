@@ -10,6 +10,14 @@
    fix deform, computed from the box rates the way compute temp/deform
    does, so its origin is the one LAMMPS's velocity remap (remap v) uses
    and a particle crossing a y boundary sees no jump in its drag.
+
+   Under shear the step is split: initial_integrate() moves by dt M f, and
+   end_of_step(), after fix deform has changed the box, moves every atom
+   affinely with the box (as 'remap x' would). fix deform changes the box
+   only at the end of a step, so moving by dt u_stream before the forces
+   would put the atoms one step of strain ahead of the box in which the
+   forces see them: images across y would then be off by gdot dt Ly along
+   x, wrongly compressing or separating every contact across that boundary.
 ------------------------------------------------------------------------- */
 
 #include "fix_spg_overdamped.h"
@@ -21,6 +29,7 @@
 #include "error.h"
 #include "force.h"
 #include "group.h"
+#include "modify.h"
 #include "update.h"
 
 #include <cmath>
@@ -75,7 +84,7 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
 
 int FixSPGOverdamped::setmask()
 {
-  return INITIAL_INTEGRATE;
+  return INITIAL_INTEGRATE | POST_FORCE | END_OF_STEP;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -95,6 +104,17 @@ void FixSPGOverdamped::init()
                       "which only makes sense with 'shear yes'");
   if (shear && !domain->triclinic && domain->deform_flag)
     error->all(FLERR, "Fix spg/overdamped: shear yes needs a triclinic box");
+  if (shear) {
+    // the affine step in end_of_step() must see the box fix deform has just set
+    bool deform_seen = false;
+    for (const auto &ifix : modify->get_fix_list()) {
+      if (ifix == this) break;
+      if (utils::strmatch(ifix->style, "^deform")) deform_seen = true;
+    }
+    if (!deform_seen)
+      error->all(FLERR, "Fix spg/overdamped: fix deform must be defined before fix {} "
+                        "(spg/overdamped follows the box change at the end of each step)", id);
+  }
 
   const double r = radius > 0.0 ? radius : mean_radius();
   mobility = fphi / (6.0 * M_PI * r * eta);
@@ -143,6 +163,7 @@ void FixSPGOverdamped::setup(int /*vflag*/)
   }
   dt = update->dt;
   set_velocities();
+  if (shear) hold_box();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -153,13 +174,60 @@ void FixSPGOverdamped::initial_integrate(int /*vflag*/)
 
   double **x = atom->x;
   double **v = atom->v;
+  double **f = atom->f;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
+  if (shear) {
+    // non-affine part only; the affine part follows the box in end_of_step()
+    const double dtm = dt * mobility;
+    for (int i = 0; i < nlocal; i++)
+      if (mask[i] & groupbit) {
+        x[i][0] += dtm * f[i][0];
+        x[i][1] += dtm * f[i][1];
+        x[i][2] += dtm * f[i][2];
+      }
+    return;
+  }
   for (int i = 0; i < nlocal; i++)
     if (mask[i] & groupbit) {
       x[i][0] += dt * v[i][0];
       x[i][1] += dt * v[i][1];
       x[i][2] += dt * v[i][2];
+    }
+}
+
+/* ----------------------------------------------------------------------
+   the box of this step's forces, after any flip of fix deform (pre_exchange)
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::post_force(int /*vflag*/)
+{
+  if (shear) hold_box();
+}
+
+void FixSPGOverdamped::hold_box()
+{
+  for (int k = 0; k < 3; k++) boxlo_force[k] = domain->boxlo[k];
+  for (int k = 0; k < 6; k++) h_inv_force[k] = domain->h_inv[k];
+}
+
+/* ----------------------------------------------------------------------
+   affine step: keep the fractional coordinates the atoms had in the box of
+   the forces, in the box fix deform has just set (one step dt h_rate later;
+   a flip in between changes only the representation of the same lattice)
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::end_of_step()
+{
+  if (!shear) return;
+  double **x = atom->x;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  double lamda[3];
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) {
+      domain->x2lamda(x[i], lamda, boxlo_force, h_inv_force);
+      domain->lamda2x(lamda, x[i]);
     }
 }
 

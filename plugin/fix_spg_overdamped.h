@@ -17,6 +17,8 @@ class FixSPGOverdamped : public Fix {
   void init() override;
   void setup(int) override;
   void initial_integrate(int) override;
+  void post_force(int) override;
+  void end_of_step() override;
   void reset_dt() override;
   double compute_scalar() override;
 
@@ -31,8 +33,11 @@ class FixSPGOverdamped : public Fix {
   double safety;       // fraction of the stability bound used as time step
   double mobility;     // M = fphi / (6 pi R eta)
   double dt;
+  // box of the last force evaluation (shear only): the affine step maps positions from it
+  double boxlo_force[3], h_inv_force[6];
 
   void set_velocities();
+  void hold_box();
   double mean_radius();
 };
 

@@ -153,7 +153,9 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
         const double vn = dvx * nx + dvy * ny + dvz * nz;
         const double tx = dvx - vn * nx, ty = dvy - vn * ny, tz = dvz - vn * nz;
         const double vt = std::sqrt(tx * tx + ty * ty + tz * tz);
-        if (vt > 0.0) {
+        const double vrel = std::sqrt(dvx * dvx + dvy * dvy + dvz * dvz);
+        // no drag without sliding; a rounding-level u_par is no sliding (see SLIDE_FLOOR)
+        if (vt > SPG::SLIDE_FLOOR * vrel) {
           double ftan = mu * fnormal;
           if (ehd) ftan += std::sqrt(etae * vt * rc * rc * rc * ph * std::sqrt(eps));
           const double scale = -ftan / vt;

@@ -36,6 +36,12 @@ const double PW_C3 = PW_C2 * std::pow(PW_EPS2, 3.0 - 5.0);    // 790.569
 const double PW_PSI1 = std::pow(PW_EPS1, 2.5) / 2.5;
 const double PW_PSI2 = PW_PSI1 + PW_C2 * (std::pow(PW_EPS2, 4.0) - std::pow(PW_EPS1, 4.0)) / 4.0;
 
+// A tangential relative velocity below this fraction of |u_ab| counts as no sliding. u_par is
+// u_ab minus its normal part, so for a (nearly) normal approach it is rounding noise of order
+// 1e-16 |u_ab| (1e-13 in large boxes, from the rounding of the positions), and the Coulomb
+// term, of magnitude mu f_elas whatever |u_par|, would push the pair along that noise.
+constexpr double SLIDE_FLOOR = 1e-12;
+
 /// phi(eps) = C eps^n; nexp is used only by the generic POWER law.
 template <int LAW> inline double phi(double eps, double nexp)
 {

@@ -143,6 +143,12 @@ class Box:
         return cls(np.array(lo), np.array(hi) - np.array(lo), (xy, xz, yz))
 
 
+def minimum_image(d: NDArray, box: Box) -> NDArray:
+    """Separation vectors (..., 3) wrapped to the nearest image (fractional coordinates)."""
+    s = d @ np.linalg.inv(box.h).T
+    return (s - np.rint(s)) @ box.h.T
+
+
 @dataclass(frozen=True)
 class Contacts:
     """All overlapping pairs of a configuration, each periodic image counted.
