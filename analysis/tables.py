@@ -436,8 +436,9 @@ def fits_hb(flow_mean: pd.DataFrame, min_points: int = MIN_POINTS) -> pd.DataFra
 
     One row per (law, nearfield, mu, phi) and quantity q in sigma, N1, -N2, fitted to the seed
     means over rate_Estar, weighted by ``<q>_err`` (unweighted if any is missing), leaving out
-    rates where a seed ordered. Curves with fewer than ``min_points`` usable points, or whose
-    fit fails, get NaN parameters and a ``reason``.
+    rates where a seed ordered. Curves with fewer than ``min_points`` usable (finite) points or
+    fewer than ``min_points`` positive values (the model is positive), or whose fit fails, get
+    NaN parameters and a ``reason``.
 
     Returns
     -------
@@ -459,6 +460,8 @@ def fits_hb(flow_mean: pd.DataFrame, min_points: int = MIN_POINTS) -> pd.DataFra
             try:
                 if x.size < min_points:
                     raise FitError(f"{x.size} usable points (need {min_points})")
+                if np.sum(y > 0) < min_points:
+                    raise FitError(f"{int(np.sum(y > 0))} positive values (need {min_points})")
                 result = _weighted_fit(fit_herschel_bulkley, x, y, err)
             except FitError as error:
                 reason = str(error)
@@ -588,6 +591,8 @@ def fits_master(
             try:
                 if x.size < min_points:
                     raise FitError(f"{x.size} usable points (need {min_points})")
+                if np.sum(y > 0) < min_points:
+                    raise FitError(f"{int(np.sum(y > 0))} positive values (need {min_points})")
                 offset = 1.0 if quantity == "sigma" else None
                 result = _weighted_fit(fit_master_curve, x, y, err, offset=offset)
             except FitError as error:

@@ -38,9 +38,9 @@ def true_G(law: str, phi: float) -> float:
     return G0[law] * (phi - PHI_C) ** (LAWS[law] - 0.5)
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def statics() -> pd.DataFrame:
-    """statics.csv of the synthetic campaign (4 laws x 5 phi x 3 seeds)."""
+    """statics.csv of the synthetic campaign (4 laws x 5 phi x 3 seeds); do not modify."""
     rng = np.random.default_rng(1)
     rows = []
     for law in LAWS:
@@ -78,9 +78,9 @@ def _flow_rows(rng, law, nearfield, mu, phi, rates, scale=1.0):
     return rows
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def flow() -> pd.DataFrame:
-    """flow.csv of the synthetic campaign.
+    """flow.csv of the synthetic campaign; do not modify.
 
     Power laws: nearfield none at every phi. Piecewise: none and ehd (stresses x 1.2) at every
     phi, and mu = 0.01, 0.1 at phi = 0.80. One curve (power3, phi = 0.90) has only three rates;

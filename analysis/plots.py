@@ -1,0 +1,601 @@
+"""Figures of the paper from the campaign tables (see :mod:`analysis.tables`).
+
+Conventions: one colour and one marker per volume fraction (viridis over the phi present),
+seed means with error bars of one standard deviation over seeds, fitted curves dashed (gid
+``"fit"``), the experimental microgel master curve solid grey (gid ``"experiment"``), log axes
+for flow curves. Points of runs that ordered are drawn hollow: they are excluded from the fits.
+Units: R = 1, E* = 1, eta_s = 1.
+
+Panel functions take ``ax=None`` (a new figure is made) and return the axes; ``fig*`` functions
+build a whole figure and return the :class:`matplotlib.figure.Figure`. Figures are made with
+:class:`matplotlib.figure.Figure` directly (no pyplot state, rendered by the Agg backend when
+saved with :func:`analysis.io.save_figure`). Missing data (a law, a quantity without positive
+values) leave a panel with the text "no data" instead of failing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from analysis import tables as tbl
+from analysis.fits import EXPERIMENTAL_MICROGEL, experimental_master_curve
+
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
+QUANTITY_LABELS = {"sigma": r"$\sigma/E^*$", "N1": r"$N_1/E^*$", "-N2": r"$-N_2/E^*$"}
+REDUCED_LABELS = {"sigma": r"$\sigma/\sigma_y$", "N1": r"$N_1/\sigma_y$",
+                  "-N2": r"$-N_2/\sigma_y$"}
+RATE_LABELS = {
+    "Estar": r"$\eta_s\dot\gamma/E^*$",
+    "G": r"$\eta_s\dot\gamma/G$",
+    "gamma_y": r"$\eta_s\dot\gamma/(\gamma_y^2 E^*)$",
+}
+LAW_LABELS = {"power1.5": r"$n=1.5$", "power3": r"$n=3$", "power5": r"$n=5$",
+              "piecewise": "piecewise"}
+PANEL_SIZE = (3.2, 2.6)
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is not None:
+        return ax
+    return Figure(figsize=PANEL_SIZE, layout="constrained").subplots()
+
+
+def _grid(nrows: int, ncols: int) -> tuple[Figure, np.ndarray]:
+    fig = Figure(figsize=(PANEL_SIZE[0] * ncols, PANEL_SIZE[1] * nrows), layout="constrained")
+    return fig, fig.subplots(nrows, ncols, squeeze=False)
+
+
+def phi_styles(phis: Sequence[float]) -> dict[float, dict[str, Any]]:
+    """Colour and marker of each volume fraction (sorted, viridis, markers in order)."""
+    values = sorted({float(p) for p in phis})
+    cmap = matplotlib.colormaps["viridis"]
+    styles = {}
+    for i, phi in enumerate(values):
+        frac = 0.5 if len(values) == 1 else i / (len(values) - 1)
+        styles[phi] = {"color": cmap(0.9 * frac), "marker": MARKERS[i % len(MARKERS)]}
+    return styles
+
+
+def _series_styles(keys: Sequence[Any], cmap: str = "plasma") -> dict[Any, dict[str, Any]]:
+    colors = matplotlib.colormaps[cmap]
+    out = {}
+    for i, key in enumerate(keys):
+        frac = 0.5 if len(keys) == 1 else i / (len(keys) - 1)
+        out[key] = {"color": colors(0.85 * frac), "marker": MARKERS[i % len(MARKERS)]}
+    return out
+
+
+#: Fixed colour and marker of each force law, the same in every figure.
+LAW_STYLES: Mapping[str, dict[str, Any]] = {
+    "power1.5": {"color": "tab:blue", "marker": "o"},
+    "power3": {"color": "tab:orange", "marker": "s"},
+    "power5": {"color": "tab:green", "marker": "^"},
+    "piecewise": {"color": "tab:red", "marker": "D"},
+}
+
+
+def _law_order(laws: Any) -> list[str]:
+    """Power laws by increasing n, then the piecewise law, then anything else."""
+    def key(law: str) -> tuple[int, float, str]:
+        n = tbl.law_exponent(law) if (law == "piecewise" or law.startswith("power")) else None
+        return (0, n, law) if n is not None else (1 if law == "piecewise" else 2, 0.0, law)
+    return sorted({str(v) for v in laws}, key=key)
+
+
+def _law_styles(laws: Sequence[str]) -> dict[str, dict[str, Any]]:
+    fallback = _series_styles(list(laws), "tab10")
+    return {law: dict(LAW_STYLES.get(law, fallback[law])) for law in laws}
+
+
+def _power_laws(laws: Any) -> list[str]:
+    found = []
+    for law in sorted({str(v) for v in laws}):
+        n = tbl.law_exponent(law)
+        if n is not None:
+            found.append((n, law))
+    return [law for _, law in sorted(found)]
+
+
+def _errorbar(ax: Axes, x: Any, y: Any, yerr: Any = None, log: bool = True,
+              hollow: bool = False, **style: Any) -> Any:
+    """Error bars of the finite (and, on log axes, positive) points; None if there are none."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    err = np.zeros_like(y) if yerr is None else np.nan_to_num(np.asarray(yerr, dtype=float))
+    keep = np.isfinite(x) & np.isfinite(y)
+    if log:
+        keep &= (x > 0) & (y > 0)
+    if not np.any(keep):
+        return None
+    x, y, err = x[keep], y[keep], np.abs(err[keep])
+    lower = np.minimum(err, 0.95 * y) if log else err
+    color = style.pop("color", None)
+    face = "none" if hollow else color
+    return ax.errorbar(x, y, yerr=np.vstack((lower, err)), linestyle="none", color=color,
+                       markerfacecolor=face, markeredgecolor=color, capsize=2, markersize=4,
+                       **style)
+
+
+def _fit_line(ax: Axes, x: np.ndarray, y: np.ndarray, log: bool = True, **style: Any) -> Any:
+    keep = np.isfinite(x) & np.isfinite(y)
+    if log:
+        keep &= (x > 0) & (y > 0)
+    if not np.any(keep):
+        return None
+    (line,) = ax.plot(x[keep], y[keep], linestyle="--", linewidth=1.0, gid="fit", **style)
+    return line
+
+
+def _no_data(ax: Axes) -> None:
+    if not ax.lines and not ax.containers and not ax.collections:
+        ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center",
+                color="0.5")
+
+
+def _legend(ax: Axes, **kwargs: Any) -> None:
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, fontsize="x-small", frameon=False, **kwargs)
+
+
+def _figure_legend(fig: Figure, ax: Axes, loc: str = "outside right upper") -> None:
+    """Legend of ``ax``'s labelled artists outside the panels (multi-panel figures)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc=loc, fontsize="x-small", frameon=False)
+
+
+def _row(frame: pd.DataFrame | None, **where: Any) -> pd.Series | None:
+    """The single row of ``frame`` matching ``where`` with a successful fit, or None."""
+    if frame is None or frame.empty:
+        return None
+    mask = np.ones(len(frame), dtype=bool)
+    for column, value in where.items():
+        if column not in frame.columns:
+            return None
+        if isinstance(value, float):
+            mask &= np.isclose(frame[column].to_numpy(dtype=float), value)
+        else:
+            mask &= (frame[column] == value).to_numpy()
+    hits = frame[mask]
+    if "reason" in hits.columns:
+        hits = hits[hits["reason"].fillna("") == ""]
+    return hits.iloc[0] if len(hits) else None
+
+
+def _phi_curve(row: pd.Series, phi: np.ndarray) -> np.ndarray:
+    """Curve of a :func:`analysis.tables.fits_statics` row at ``phi``."""
+    t = np.clip(phi - float(row["phi_c"]), 0.0, None)
+    zc = float(row["Z_c"]) if np.isfinite(row.get("Z_c", np.nan)) else 0.0
+    return zc + float(row["prefactor"]) * t ** float(row["exponent"])
+
+
+def _hb_curve(row: pd.Series, x: np.ndarray) -> np.ndarray:
+    """Curve yield + k x^m of a fits_hb / fits_master row."""
+    return float(row["yield"]) + float(row["k"]) * x ** float(row["m"])
+
+
+def _span(x: np.ndarray, log: bool = True, n: int = 100) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x) & ((x > 0) if log else True)]
+    if x.size == 0:
+        return x
+    if log:
+        return np.logspace(np.log10(x.min()), np.log10(x.max()), n)
+    return np.linspace(x.min(), x.max(), n)
+
+
+# --------------------------------------------------------------------------------------------
+# Statics
+# --------------------------------------------------------------------------------------------
+
+
+def plot_modulus(statics: pd.DataFrame, fits_statics: pd.DataFrame | None = None,
+                 ax: Axes | None = None, laws: Sequence[str] | None = None) -> Axes:
+    """G versus phi (mean +- std over seeds), one colour per law, with the G fit dashed.
+
+    The fit drawn is ``G_fixed`` (exponent n - 1/2) where it succeeded, else ``G_free``.
+    """
+    ax = _axes(ax)
+    means = tbl.statics_mean(statics) if len(statics) else pd.DataFrame()
+    laws = list(laws) if laws is not None else (
+        _power_laws(means["law"]) if len(means) else [])
+    styles = _law_styles(laws)
+    for law in laws:
+        data = means[means["law"] == law]
+        if data.empty:
+            continue
+        style = styles[law]
+        _errorbar(ax, data["phi"], data["G"], data["G_std"], label=LAW_LABELS.get(law, law),
+                  **style)
+        fit = _row(fits_statics, law=law, quantity="G_fixed")
+        if fit is None:
+            fit = _row(fits_statics, law=law, quantity="G_free")
+        if fit is not None:
+            phi = _span(data["phi"], log=False)
+            _fit_line(ax, phi, _phi_curve(fit, phi), color=style["color"])
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\phi$")
+    ax.set_ylabel(r"$G/E^*$")
+    _legend(ax)
+    _no_data(ax)
+    return ax
+
+
+def plot_contacts(statics: pd.DataFrame, fits_statics: pd.DataFrame | None = None,
+                  ax: Axes | None = None, column: str = "Z_no_rattlers",
+                  quantity: str = "Z_iso") -> Axes:
+    """Z (without rattlers by default) versus phi per law, with the Z fit dashed."""
+    return _plot_static(statics, fits_statics, ax, column, quantity,
+                        r"$Z$" if column == "Z" else r"$Z$ (no rattlers)")
+
+
+def plot_overlap(statics: pd.DataFrame, fits_statics: pd.DataFrame | None = None,
+                 ax: Axes | None = None) -> Axes:
+    """Mean overlap eps versus phi per law, with the linear fit dashed."""
+    return _plot_static(statics, fits_statics, ax, "eps_mean", "eps", r"$\langle\epsilon\rangle$")
+
+
+def _plot_static(statics: pd.DataFrame, fits_statics: pd.DataFrame | None, ax: Axes | None,
+                 column: str, quantity: str, ylabel: str) -> Axes:
+    ax = _axes(ax)
+    means = tbl.statics_mean(statics) if len(statics) else pd.DataFrame()
+    laws = _law_order(means["law"]) if len(means) else []
+    styles = _law_styles(laws)
+    for law in laws:
+        data = means[means["law"] == law]
+        style = styles[law]
+        _errorbar(ax, data["phi"], data[column], data[f"{column}_std"], log=False,
+                  label=LAW_LABELS.get(law, law), **style)
+        fit = _row(fits_statics, law=law, quantity=quantity)
+        if fit is not None:
+            phi = _span(data["phi"], log=False)
+            _fit_line(ax, phi, _phi_curve(fit, phi), log=False, color=style["color"])
+    ax.set_xlabel(r"$\phi$")
+    ax.set_ylabel(ylabel)
+    _legend(ax)
+    _no_data(ax)
+    return ax
+
+
+def fig2_modulus(statics: pd.DataFrame, fits_statics: pd.DataFrame) -> Figure:
+    """Paper Fig. 2: G versus phi for each power law, with the fits (one panel)."""
+    fig, axes = _grid(1, 1)
+    plot_modulus(statics, fits_statics, ax=axes[0, 0])
+    return fig
+
+
+def fig3_contacts(statics: pd.DataFrame, fits_statics: pd.DataFrame) -> Figure:
+    """Paper Fig. 3: Z and eps versus phi for each law, with the fits (two panels)."""
+    fig, axes = _grid(1, 2)
+    plot_contacts(statics, fits_statics, ax=axes[0, 0])
+    plot_overlap(statics, fits_statics, ax=axes[0, 1])
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Flow curves
+# --------------------------------------------------------------------------------------------
+
+
+def _curve_rows(flow_mean: pd.DataFrame, law: str, nearfield: str, mu: float | None,
+                phi: float | None = None) -> pd.DataFrame:
+    mask = (flow_mean["law"] == law) & (flow_mean["nearfield"] == nearfield)
+    if mu is not None:
+        mask &= np.isclose(flow_mean["mu"].to_numpy(dtype=float), mu)
+    if phi is not None:
+        mask &= np.isclose(flow_mean["phi"].to_numpy(dtype=float), phi)
+    return flow_mean[mask].sort_values("rate_Estar")
+
+
+def _draw_curve(ax: Axes, data: pd.DataFrame, quantity: str, fit: pd.Series | None,
+                style: dict[str, Any], label: str | None, hollow_all: bool = False) -> None:
+    """Seed-mean points of one curve (ordered rates hollow) and its HB fit."""
+    values = tbl._quantity_values(data, quantity)
+    std = tbl._quantity_values(data, quantity, "_std")
+    ordered = data["ordered"].astype(bool).to_numpy()
+    plain = ~ordered
+    drawn = _errorbar(ax, data["rate_Estar"][plain], values[plain], std[plain],
+                      hollow=hollow_all, label=label, **dict(style))
+    if ordered.any():
+        drawn = _errorbar(ax, data["rate_Estar"][ordered], values[ordered], std[ordered],
+                          hollow=True, **dict(style)) or drawn
+    if fit is not None and drawn is not None:
+        rate = _span(data["rate_Estar"])
+        _fit_line(ax, rate, _hb_curve(fit, rate), color=style["color"])
+
+
+def plot_flow_curve(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quantity: str,
+                    law: str, nearfield: str = "none", mu: float | None = None,
+                    ax: Axes | None = None, hollow: bool = False, label_suffix: str = "",
+                    phis: Sequence[float] | None = None, mark_empty: bool = True) -> Axes:
+    """One quantity (sigma, N1 or -N2) versus eta_s gdot / E*, one series per phi, with HB fits.
+
+    Parameters
+    ----------
+    flow_mean
+        :func:`analysis.tables.flow_mean`.
+    fits_hb
+        :func:`analysis.tables.fits_hb` (fits drawn dashed where they succeeded), or None.
+    quantity
+        ``"sigma"``, ``"N1"`` or ``"-N2"``.
+    law, nearfield, mu
+        Which curves (mu=None: any).
+    hollow
+        Draw every marker hollow (to overlay a second series on the same axes).
+    label_suffix
+        Appended to each legend label.
+    phis
+        Volume fractions shown (default: all present). Colours are fixed by all phi present.
+    mark_empty
+        Write "no data" on an axes left empty (set False when more series follow).
+    """
+    ax = _axes(ax)
+    data_all = _curve_rows(flow_mean, law, nearfield, mu)
+    styles = phi_styles(flow_mean["phi"]) if len(flow_mean) else {}
+    shown = sorted(data_all["phi"].unique()) if phis is None else list(phis)
+    for phi in shown:
+        data = data_all[np.isclose(data_all["phi"].to_numpy(dtype=float), phi)]
+        if data.empty:
+            continue
+        fit = _row(fits_hb, law=law, nearfield=nearfield, phi=float(phi), quantity=quantity,
+                   **({} if mu is None else {"mu": float(mu)}))
+        style = styles.get(float(phi), {"color": "k", "marker": "o"})
+        _draw_curve(ax, data, quantity, fit, style, rf"$\phi={phi:.2f}${label_suffix}",
+                    hollow_all=hollow)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(RATE_LABELS["Estar"])
+    ax.set_ylabel(QUANTITY_LABELS[quantity])
+    if mark_empty:
+        _no_data(ax)
+    return ax
+
+
+def fig4_nearfield(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None = None,
+                   law: str = "piecewise", phi_mu: float = 0.80) -> Figure:
+    """Paper Fig. 4: near-field drag on and off for the piecewise law (2 x 3 panels).
+
+    Top row: sigma, N1, -N2 versus eta_s gdot/E* at each phi without near-field drag (filled)
+    and with EHD drag (hollow). Bottom row: at the phi closest to ``phi_mu`` among the
+    sliding-friction runs, one series per mu (mu = 0 is the run without near-field drag).
+    """
+    fig, axes = _grid(2, 3)
+    for j, quantity in enumerate(tbl.FLOW_QUANTITIES):
+        ax = axes[0, j]
+        plot_flow_curve(flow_mean, fits_hb, quantity, law, "none", ax=ax,
+                        label_suffix=", none", mark_empty=False)
+        plot_flow_curve(flow_mean, fits_hb, quantity, law, "ehd", ax=ax, hollow=True,
+                        label_suffix=", EHD", mark_empty=False)
+        _no_data(ax)
+        _plot_mu_series(flow_mean, fits_hb, quantity, law, phi_mu, axes[1, j])
+    _figure_legend(fig, axes[0, 0], "outside right upper")
+    _figure_legend(fig, axes[1, 0], "outside right lower")
+    return fig
+
+
+def _plot_mu_series(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quantity: str,
+                    law: str, phi_mu: float, ax: Axes) -> None:
+    friction = flow_mean[(flow_mean["law"] == law) & (flow_mean["nearfield"] == "mu")]
+    if len(friction):
+        phis = friction["phi"].to_numpy(dtype=float)
+        phi = float(phis[np.argmin(np.abs(phis - phi_mu))])
+        mus = sorted(friction["mu"].unique())
+        series: list[tuple[str, float]] = [("none", 0.0)] + [("mu", float(m)) for m in mus]
+        styles = _series_styles([m for _, m in series])
+        for nearfield, mu in series:
+            data = _curve_rows(flow_mean, law, nearfield, mu if nearfield == "mu" else None, phi)
+            if data.empty:
+                continue
+            fit = _row(fits_hb, law=law, nearfield=nearfield, mu=mu, phi=phi, quantity=quantity)
+            _draw_curve(ax, data, quantity, fit, styles[mu], rf"$\mu={mu:g}$")
+        ax.set_title(rf"$\phi={phi:.2f}$", fontsize="small")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(RATE_LABELS["Estar"])
+    ax.set_ylabel(QUANTITY_LABELS[quantity])
+    _no_data(ax)
+
+
+def fig5_flow_curves(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None = None) -> Figure:
+    """Paper Fig. 5: sigma, N1, -N2 versus eta_s gdot/E* with HB fits.
+
+    One row per power law present (n = 1.5, 3, 5), columns sigma, N1, -N2; nearfield "none".
+    """
+    laws = _power_laws(flow_mean["law"]) if len(flow_mean) else []
+    fig, axes = _grid(max(len(laws), 1), 3)
+    for i, law in enumerate(laws or [None]):
+        for j, quantity in enumerate(tbl.FLOW_QUANTITIES):
+            ax = axes[i, j]
+            if law is None:
+                _no_data(ax)
+                continue
+            plot_flow_curve(flow_mean, fits_hb, quantity, law, "none", ax=ax)
+            ax.set_title(LAW_LABELS.get(law, law), fontsize="small")
+    _figure_legend(fig, axes[0, 0])
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Master curves
+# --------------------------------------------------------------------------------------------
+
+
+def plot_master(master: pd.DataFrame, fits_master: pd.DataFrame | None, quantity: str,
+                law: str, scaling: str = "G", nearfield: str = "none",
+                ax: Axes | None = None, experimental: bool | None = None) -> Axes:
+    """Reduced quantity versus reduced rate for one law, one series per phi, master fit dashed.
+
+    Parameters
+    ----------
+    master
+        :func:`analysis.tables.master_data` for this ``scaling``.
+    fits_master
+        :func:`analysis.tables.fits_master`, or None.
+    quantity
+        ``"sigma"``, ``"N1"`` or ``"-N2"``.
+    law, scaling, nearfield
+        Which data.
+    experimental
+        Overlay the microgel curve 1 + 150 x^0.45 (default: for sigma with scaling "G").
+    """
+    ax = _axes(ax)
+    data_all = master[(master["law"] == law) & (master["nearfield"] == nearfield)
+                      & (master["quantity"] == quantity)] if len(master) else master
+    styles = phi_styles(master["phi"]) if len(master) else {}
+    for phi in sorted(data_all["phi"].unique()) if len(data_all) else []:
+        data = data_all[np.isclose(data_all["phi"].to_numpy(dtype=float), phi)]
+        ordered = data["ordered"].astype(bool).to_numpy()
+        style = styles[float(phi)]
+        _errorbar(ax, data["x"][~ordered], data["y"][~ordered], data["y_err"][~ordered],
+                  label=rf"$\phi={phi:.2f}$", **dict(style))
+        if ordered.any():
+            _errorbar(ax, data["x"][ordered], data["y"][ordered], data["y_err"][ordered],
+                      hollow=True, **dict(style))
+    x = _span(data_all["x"]) if len(data_all) else np.array([])
+    fit = _row(fits_master, law=law, nearfield=nearfield, scaling=scaling, quantity=quantity)
+    if fit is not None and x.size:
+        _fit_line(ax, x, _hb_curve(fit, x), color="k", label="fit")
+    if experimental is None:
+        experimental = quantity == "sigma" and scaling == "G"
+    if experimental and x.size:
+        offset, k, m = EXPERIMENTAL_MICROGEL
+        ax.plot(x, experimental_master_curve(x), color="0.5", linewidth=1.5, gid="experiment",
+                label=rf"microgels: ${offset:g}+{k:g}x^{{{m:g}}}$")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(RATE_LABELS[scaling])
+    ax.set_ylabel(REDUCED_LABELS[quantity])
+    _no_data(ax)
+    return ax
+
+
+def fig6_master_curves(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame,
+                       fits_master: pd.DataFrame, statics: pd.DataFrame) -> Figure:
+    """Paper Fig. 6: master curves versus eta_s gdot/G, one row per power law (n = 1.5, 3, 5),
+    columns sigma/sigma_y, N1/sigma_y, -N2/sigma_y, with fits and the experimental line."""
+    return _master_figure(flow_mean, fits_hb, fits_master, statics, "G", None)
+
+
+def fig7_alt_scaling(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame,
+                     fits_master: pd.DataFrame, statics: pd.DataFrame,
+                     law: str = "power1.5") -> Figure:
+    """Paper Fig. 7: the collapse versus eta_s gdot/(gamma_y^2 E*) for one law (n = 1.5)."""
+    return _master_figure(flow_mean, fits_hb, fits_master, statics, "gamma_y", [law])
+
+
+def _master_figure(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame, fits_master: pd.DataFrame,
+                   statics: pd.DataFrame, scaling: str, laws: list[str] | None) -> Figure:
+    master = tbl.master_data(flow_mean, fits_hb, statics, scaling) if (
+        len(flow_mean) and len(fits_hb) and len(statics)) else pd.DataFrame()
+    if laws is None:
+        laws = _power_laws(flow_mean["law"]) if len(flow_mean) else []
+    fig, axes = _grid(max(len(laws), 1), 3)
+    for i, law in enumerate(laws or [None]):
+        for j, quantity in enumerate(tbl.FLOW_QUANTITIES):
+            ax = axes[i, j]
+            if law is None or master.empty:
+                ax.set_xlabel(RATE_LABELS[scaling])
+                ax.set_ylabel(REDUCED_LABELS[quantity])
+                _no_data(ax)
+                continue
+            plot_master(master, fits_master, quantity, law, scaling, ax=ax)
+            ax.set_title(LAW_LABELS.get(law, law), fontsize="small")
+    _figure_legend(fig, axes[0, 0])
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Yield stress
+# --------------------------------------------------------------------------------------------
+
+
+def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
+                      ax: Axes | None = None, nearfield: str = "none") -> Axes:
+    """sigma_y (HB yield of sigma, with its 95% interval) versus phi - phi_c per law.
+
+    phi_c of each law from :func:`analysis.tables.critical_phi` (the fixed-exponent G fit,
+    else the free one); laws without phi_c are left out.
+    """
+    ax = _axes(ax)
+    rows = fits_hb[(fits_hb["quantity"] == "sigma") & (fits_hb["nearfield"] == nearfield)]
+    rows = rows[rows["reason"].fillna("") == ""] if "reason" in rows.columns else rows
+    laws = _law_order(rows["law"]) if len(rows) else []
+    styles = _law_styles(laws)
+    for law in laws:
+        phi_c = tbl.critical_phi(fits_statics, law) if len(fits_statics) else float("nan")
+        if not np.isfinite(phi_c):
+            continue
+        data = rows[rows["law"] == law].sort_values("phi")
+        x = data["phi"].to_numpy(dtype=float) - phi_c
+        y = data["yield"].to_numpy(dtype=float)
+        err = np.nan_to_num(np.abs(data["yield_hi"].to_numpy(dtype=float) - y))
+        _errorbar(ax, x, y, err, label=LAW_LABELS.get(law, law), **styles[law])
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\phi-\phi_c$")
+    ax.set_ylabel(r"$\sigma_y/E^*$")
+    _legend(ax)
+    _no_data(ax)
+    return ax
+
+
+def figS2_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame) -> Figure:
+    """Supplementary figure: sigma_y versus phi - phi_c for each law (one panel)."""
+    fig, axes = _grid(1, 1)
+    plot_yield_stress(fits_hb, fits_statics, ax=axes[0, 0])
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Dispatch for the workflow
+# --------------------------------------------------------------------------------------------
+
+#: Figure name -> (function, names of the tables it takes, in order).
+FIGURES: Mapping[str, tuple[Any, tuple[str, ...]]] = {
+    "fig2_modulus": (fig2_modulus, ("statics", "fits_statics")),
+    "fig3_contacts": (fig3_contacts, ("statics", "fits_statics")),
+    "fig4_nearfield": (fig4_nearfield, ("flow_mean", "fits_hb")),
+    "fig5_flow_curves": (fig5_flow_curves, ("flow_mean", "fits_hb")),
+    "fig6_master_curves": (fig6_master_curves, ("flow_mean", "fits_hb", "fits_master",
+                                                "statics")),
+    "fig7_alt_scaling": (fig7_alt_scaling, ("flow_mean", "fits_hb", "fits_master", "statics")),
+    "figS2_yield_stress": (figS2_yield_stress, ("fits_hb", "fits_statics")),
+}
+
+
+def make_figure(name: str, tables: Mapping[str, pd.DataFrame]) -> Figure:
+    """Build the figure ``name`` (a key of :data:`FIGURES`) from the named tables.
+
+    Parameters
+    ----------
+    name
+        e.g. ``"fig5_flow_curves"``.
+    tables
+        Table name -> DataFrame: statics, flow_mean, fits_statics, fits_hb, fits_master
+        (extra entries are ignored).
+
+    Raises
+    ------
+    KeyError
+        Unknown figure name, or a table it needs is missing.
+    """
+    if name not in FIGURES:
+        raise KeyError(f"unknown figure {name!r}; known: {sorted(FIGURES)}")
+    function, needed = FIGURES[name]
+    missing = [t for t in needed if t not in tables]
+    if missing:
+        raise KeyError(f"figure {name!r} needs tables {missing}")
+    return function(*(tables[t] for t in needed))
