@@ -383,7 +383,8 @@ def combine_axes(moduli: Sequence[StretchModulus]) -> CombinedModulus:
 
     The median of the axes without plastic events is robust to one outlier; when every axis
     rearranged, the median of all (each fitted before its event) is returned and
-    ``n_plastic == n_axes`` tells the caller.
+    ``n_plastic == n_axes`` tells the caller. Axes with a non-finite G (no elastic point at
+    all) are ignored; if none is left, G and spread are NaN.
 
     Raises
     ------
@@ -392,8 +393,12 @@ def combine_axes(moduli: Sequence[StretchModulus]) -> CombinedModulus:
     """
     if len(moduli) == 0:
         raise InvalidValueError("moduli", [], "at least one axis")
-    clean = [m.G for m in moduli if not m.plastic]
+    clean = [m.G for m in moduli if not m.plastic and np.isfinite(m.G)]
     values = np.asarray(clean if clean else [m.G for m in moduli], dtype=float)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return CombinedModulus(G=float("nan"), spread=float("nan"), n_axes=len(moduli),
+                               n_plastic=sum(1 for m in moduli if m.plastic))
     return CombinedModulus(
         G=float(np.median(values)),
         spread=float(values.max() - values.min()),

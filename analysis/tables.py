@@ -1,6 +1,7 @@
 """The campaign tables: per-run records, seed means and the fits, as pandas DataFrames.
 
-Pipeline (the workflow writes each table to CSV with :func:`analysis.io.write_table`)::
+Pipeline (the workflow writes each table to CSV with :func:`analysis.io.write_table`; the
+per-run rows come from :mod:`analysis.campaign`)::
 
     per-run results -> statics.csv, flow.csv -> flow_mean.csv
                     -> fits_statics.csv, fits_hb.csv -> fits_master.csv -> figures
@@ -28,7 +29,7 @@ Statistical choices (documented here once):
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -43,7 +44,6 @@ from analysis.fits import (
     fit_overlap,
     fit_phi_power_law,
 )
-from analysis.statics import CombinedModulus, ContactStats, ShearModulus
 
 #: Columns of statics.csv (one row per law, phi, seed).
 STATICS_COLUMNS: tuple[str, ...] = (
@@ -125,113 +125,6 @@ def _fit_record(result: FitResult | None, params: Sequence[str], reason: str,
     out["weighted"] = bool(result.weighted) if result is not None else False
     out["reason"] = reason
     return out
-
-
-# --------------------------------------------------------------------------------------------
-# Per-run records
-# --------------------------------------------------------------------------------------------
-
-
-def statics_record(
-    law: str,
-    phi: float,
-    seed: int,
-    N: int,
-    modulus: CombinedModulus,
-    shear: ShearModulus,
-    contacts: ContactStats,
-    eps_mean: float,
-    **extra: Any,
-) -> dict[str, Any]:
-    """One row of statics.csv from the results of one packing.
-
-    Parameters
-    ----------
-    law, phi, seed, N
-        Labels of the packing.
-    modulus
-        :func:`analysis.statics.combine_axes` of the three stretches (G in E*).
-    shear
-        :func:`analysis.statics.modulus_from_shear` (G_shear in E*).
-    contacts
-        :func:`analysis.statics.contact_numbers`.
-    eps_mean
-        Mean dimensionless overlap.
-    extra
-        Further columns.
-    """
-    law_exponent(law)
-    return {
-        "law": law, "phi": float(phi), "seed": int(seed), "N": int(N),
-        "G": modulus.G, "G_shear": shear.G, "Z": contacts.Z,
-        "Z_no_rattlers": contacts.Z_no_rattlers, "eps_mean": float(eps_mean),
-        "G_spread": modulus.spread, "n_plastic_axes": modulus.n_plastic,
-        "G_shear_stderr": shear.stderr, "n_rattlers": contacts.n_rattlers, **extra,
-    }
-
-
-def flow_record(
-    law: str,
-    nearfield: str,
-    mu: float,
-    phi: float,
-    seed: int,
-    rate_Estar: float,
-    G: float,
-    steady: Mapping[str, float],
-    ordered: bool,
-    **extra: Any,
-) -> dict[str, Any]:
-    """One row of flow.csv from one shear run.
-
-    Parameters
-    ----------
-    law, nearfield, mu, phi, seed
-        Labels of the run (``mu`` = 0 unless ``nearfield == "mu"``).
-    rate_Estar
-        Applied eta_s gdot / E*.
-    G
-        Modulus of the same packing (E*); gives rate_G = eta_s gdot / G.
-    steady
-        :func:`analysis.steady.steady_stresses` of the run (sigma, N1, N2 with _sem,
-        strain_total).
-    ordered
-        :func:`analysis.structure.is_ordered` of the final configuration.
-    extra
-        Further columns (e.g. the layering score).
-    """
-    law_exponent(law)
-    return {
-        "law": law, "nearfield": nearfield, "mu": float(mu), "phi": float(phi),
-        "seed": int(seed), "rate_Estar": float(rate_Estar), "rate_G": float(rate_Estar) / G,
-        "sigma": steady["sigma"], "N1": steady["N1"], "N2": steady["N2"],
-        "ordered": bool(ordered), "sigma_sem": steady["sigma_sem"],
-        "N1_sem": steady["N1_sem"], "N2_sem": steady["N2_sem"],
-        "strain_total": steady["strain_total"], **extra,
-    }
-
-
-def statics_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
-    """statics.csv from :func:`statics_record` rows: checked, columns ordered, sorted."""
-    frame = pd.DataFrame(list(records))
-    if frame.empty:
-        return pd.DataFrame(columns=list(STATICS_COLUMNS))
-    require_columns(frame, STATICS_COLUMNS, "statics")
-    rest = [c for c in frame.columns if c not in STATICS_COLUMNS]
-    frame = frame[list(STATICS_COLUMNS) + rest]
-    return frame.sort_values(["law", "phi", "seed"], kind="stable").reset_index(drop=True)
-
-
-def flow_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
-    """flow.csv from :func:`flow_record` rows: checked, columns ordered, sorted."""
-    frame = pd.DataFrame(list(records))
-    if frame.empty:
-        return pd.DataFrame(columns=list(FLOW_COLUMNS))
-    require_columns(frame, FLOW_COLUMNS, "flow")
-    rest = [c for c in frame.columns if c not in FLOW_COLUMNS]
-    frame = frame[list(FLOW_COLUMNS) + rest]
-    keys = ["law", "nearfield", "mu", "phi", "rate_Estar", "seed"]
-    return frame.sort_values(keys, kind="stable").reset_index(drop=True)
 
 
 # --------------------------------------------------------------------------------------------

@@ -106,7 +106,8 @@ def test_header_only_gives_empty_frame(tmp_path):
 
 def _series(rng: np.random.Generator, n: int = 50) -> pd.DataFrame:
     strain = np.linspace(0, 10, n)
-    data = {"strain": strain, "time": strain / 1e-3}
+    data = {"TimeStep": np.arange(n, dtype=np.int64) * 100, "strain": strain,
+            "time": strain / 1e-3}
     for c in ("xx", "yy", "zz", "xy", "xz", "yz"):
         data[f"sigma_{c}"] = rng.normal(size=n)
     data["energy"] = rng.random(n)
@@ -124,6 +125,7 @@ def test_timeseries_roundtrip(tmp_path, rng):
         "config": {"shear": {"rates": [1e-3, 1e-2]}, "name": "tiny"},
         "versions": {"lammps": "2025.7.22", "numpy": np.__version__},
         "note": None,
+        "long": "x" * 100_000,  # larger than HDF5's compact attribute storage
     }
     path = tmp_path / "run" / "stress.h5"
     io.write_timeseries(path, frame, attrs)
@@ -134,6 +136,7 @@ def test_timeseries_roundtrip(tmp_path, rng):
     assert back.attrs["units"]["sigma_xy"] == "E*"
     assert back.attrs["units"]["time"] == "eta_s/E*"
     assert back.attrs["units"]["Z"] == "1"
+    assert back["TimeStep"].dtype == np.int64
     assert not list(path.parent.glob("*.tmp"))
 
 

@@ -171,13 +171,16 @@ def _axis(G, plastic=False):
         ([_axis(0.10), _axis(0.12), _axis(0.11)], 0.11, 0.02, 0),
         ([_axis(0.10), _axis(0.02, True), _axis(0.12)], 0.11, 0.02, 1),
         ([_axis(0.10, True), _axis(0.02, True), _axis(0.12, True)], 0.10, 0.10, 3),
+        ([_axis(np.nan, True), _axis(0.10), _axis(0.12)], 0.11, 0.02, 1),
+        ([_axis(np.nan, True), _axis(0.10, True), _axis(0.12, True)], 0.11, 0.02, 3),
+        ([_axis(np.nan, True)], np.nan, np.nan, 1),
     ],
 )
 def test_combine_axes(axes, G, spread, n_plastic):
     combined = combine_axes(axes)
-    assert combined.G == pytest.approx(G)
-    assert combined.spread == pytest.approx(spread)
-    assert (combined.n_axes, combined.n_plastic) == (3, n_plastic)
+    assert combined.G == pytest.approx(G, nan_ok=True)
+    assert combined.spread == pytest.approx(spread, nan_ok=True)
+    assert (combined.n_axes, combined.n_plastic) == (len(axes), n_plastic)
 
 
 def test_combine_axes_empty():

@@ -9,7 +9,6 @@ from conftest import EPS0, G0, GAMMA_Y, LAWS, MASTER, PHI_C, PHIS, RATES, SEEDS,
 
 from analysis import tables
 from analysis.errors import MissingColumnsError, UnknownLawError
-from analysis.statics import CombinedModulus, ContactStats, ShearModulus
 
 
 def row(frame: pd.DataFrame, **where) -> pd.Series:
@@ -38,23 +37,11 @@ def test_unknown_law(law):
     assert info.value.law == law
 
 
-def test_records_and_tables():
-    modulus = CombinedModulus(G=0.1, spread=0.01, n_axes=3, n_plastic=1)
-    contacts = ContactStats(Z=6.5, Z_no_rattlers=6.8, n_rattlers=20, n_particles=1000,
-                            n_contacts=3250)
-    record = tables.statics_record("power1.5", 0.8, 1, 1000, modulus, ShearModulus(0.11, 0.001),
-                                   contacts, 0.05)
-    frame = tables.statics_table([record])
-    assert tuple(frame.columns[: len(tables.STATICS_COLUMNS)]) == tables.STATICS_COLUMNS
-    assert frame["n_plastic_axes"][0] == 1 and frame["G_shear"][0] == 0.11
-    steady = {"sigma": 0.02, "N1": 0.01, "N2": -0.002, "sigma_sem": 1e-4, "N1_sem": 1e-4,
-              "N2_sem": 1e-4, "strain_total": 100.0}
-    flow = tables.flow_table([tables.flow_record("power1.5", "none", 0.0, 0.8, 1, 1e-4, 0.1,
-                                                 steady, False, layering=0.01)])
-    assert flow["rate_G"][0] == pytest.approx(1e-3)
-    assert "layering" in flow.columns
-    with pytest.raises(MissingColumnsError):
-        tables.flow_table([{"law": "power1.5"}])
+def test_require_columns(flow):
+    tables.require_columns(flow, tables.FLOW_COLUMNS, "flow")
+    with pytest.raises(MissingColumnsError) as info:
+        tables.flow_mean(flow.drop(columns=["N2_sem", "ordered"]))
+    assert set(info.value.missing) == {"N2_sem", "ordered"}
 
 
 def test_flow_mean(flow):
