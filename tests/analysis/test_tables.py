@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import EPS0, G0, GAMMA_Y, LAWS, MASTER, PHI_C, PHIS, RATES, SEEDS, true_G
+from synthetic_campaign import EPS0, G0, GAMMA_Y, LAWS, MASTER, PHI_C, PHIS, RATES, SEEDS, true_G
 
 from analysis import tables
 from analysis.errors import MissingColumnsError, UnknownLawError
