@@ -30,6 +30,7 @@
 #include "force.h"
 #include "group.h"
 #include "modify.h"
+#include "output.h"
 #include "update.h"
 
 #include <cmath>
@@ -147,17 +148,20 @@ double FixSPGOverdamped::mean_radius()
 void FixSPGOverdamped::setup(int /*vflag*/)
 {
   if (update->dt_default) {
-    // fix deform has fixed its box rates for the present dt in its init()
-    if (domain->deform_flag)
-      error->all(FLERR, "Fix spg/overdamped: no timestep set and fix deform is active; "
-                        "set it before the run, e.g. 'run 0' then 'timestep $(f_{})'", id);
     const double dtnew = stable_dt();
     if (!(dtnew > 0.0) || !std::isfinite(dtnew))
       error->all(FLERR, "Fix spg/overdamped: no contacts to bound the time step; set 'timestep'");
+    // what the timestep command does between runs
     update->update_time();
     update->dt = dtnew;
     update->dt_default = 0;
     if (force->pair) force->pair->reset_dt();
+    for (auto &ifix : modify->get_fix_list()) ifix->reset_dt();
+    output->reset_dt();
+    // fix deform turned its rates into box targets for the run with the old dt in its
+    // init() (it has no reset_dt()): redo that, or the box would deform at a rate scaled
+    // by dt_old / dt_new. Nothing has moved yet, so its start box is unchanged.
+    for (auto &ifix : modify->get_fix_by_style("^deform")) ifix->init();
     utils::logmesg(lmp, "fix spg/overdamped: time step set to {:.8g} ({} x the stability bound)\n",
                    dtnew, safety);
   }

@@ -211,3 +211,45 @@ def test_pair_relaxes_along_the_ode_solution(tmp_path: Path, law: Law) -> None:
     assert overlap_change < 0.0 and abs(overlap_change) > 0.3 * eps0 * rc
     assert errors[0] < 0.05 * abs(overlap_change)
     assert 1.8 < errors[0] / errors[1] < 2.2
+
+
+@pytest.mark.slow
+def test_halving_the_time_step_keeps_the_steady_stress(packing) -> None:
+    """Steady shear of a jammed Hertz packing: sigma_xy changes by < 1% when dt is halved.
+
+    N = 250 at phi = 0.8, eta_s gdot / E* = 1e-3, averaged over strain 2 ... 8 (start-up
+    transients last 1-2 strain units). dt = 10 gives 0.01 strain per step and is well inside
+    the stability bound (about 100 here). At rates of 1e-4 and below the flow is a chaotic
+    sequence of plastic events: two runs of any two time steps then differ by a few percent
+    over tens of strain units for statistical reasons alone, so that rate cannot resolve a
+    1% criterion in a test of this size.
+    """
+    pack = packing(250, seed=1)
+    gdot, strain, transient = 1e-3, 8.0, 2.0
+    results = []
+    for dt in (10.0, 5.0):
+        steps = int(round(strain / (gdot * dt)))
+        skip = int(round(transient / (gdot * dt)))
+        lmp = open_lammps()
+        try:
+            start(lmp, pack.datafile)
+            lmp.commands_string(f"""
+                change_box all triclinic
+                timestep {dt}
+                fix shear all deform 1 xy erate {gdot} remap v
+                fix flow all spg/overdamped shear yes
+                variable sxy equal -c_press[4]
+                variable n1 equal -(c_press[1]-c_press[2])
+                fix avg all ave/time 1 {steps - skip} {steps} v_sxy v_n1 start {skip}
+                thermo {steps}
+                run {steps}
+                """)
+            bound = lmp.extract_fix("flow", 0, 0) / 0.5  # f_ID is 0.5 x the bound
+            results.append((lmp.extract_fix("avg", 0, 1, 0), lmp.extract_fix("avg", 0, 1, 1)))
+        finally:
+            lmp.close()
+        assert dt < 0.2 * bound
+    (sxy1, n1_1), (sxy2, n1_2) = results
+    assert sxy1 > 0.0 and n1_1 > 0.0
+    assert abs(sxy2 - sxy1) < 0.01 * sxy1
+    assert abs(n1_2 - n1_1) < 0.02 * n1_1

@@ -1,0 +1,137 @@
+"""The automatic time step of fix spg/overdamped and the stability of explicit Euler at it.
+
+f_ID = safety / (M max_a sum_b k_ab) with k_ab = max(df/dh, f/r), the norm of the contact's
+Hessian block. By Gershgorin, 2 max_a sum_b k_ab bounds the largest eigenvalue of the
+Hessian, so forward Euler on dx/dt = -M grad U is stable for safety <= 1.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+from spg_lammps import energy, evaluate, set_positions, start, state
+from spg_reference import HERTZ, Contacts, Law, find_contacts, mobility
+
+from analysis.lammps_plugin import open_lammps
+
+
+def stiffness_sums(c: Contacts, law: Law, n: int) -> NDArray:
+    """sum_b max(df/dh, f/r) for each atom, shape (n,)."""
+    k = np.maximum(law.stiffness(c.eps, c.rc), law.force(c.eps, c.rc) / c.r)
+    out = np.zeros(n)
+    np.add.at(out, c.i, k)
+    np.add.at(out, c.j, k)
+    return out
+
+
+def hessian(c: Contacts, law: Law, n: int) -> NDArray:
+    """Hessian of the elastic energy, shape (3n, 3n).
+
+    Contact block K = (df/dh) n n^T - (f/r) (I - n n^T); H_aa += K, H_bb += K, H_ab -= K.
+    """
+    nn = np.einsum("pk,pl->pkl", c.normal, c.normal)
+    kn = law.stiffness(c.eps, c.rc)[:, None, None]
+    kt = (law.force(c.eps, c.rc) / c.r)[:, None, None]
+    blocks = kn * nn - kt * (np.eye(3)[None] - nn)
+    h = np.zeros((n, 3, n, 3))
+    for p in range(len(c.i)):
+        a, b = c.i[p], c.j[p]
+        h[a, :, a, :] += blocks[p]
+        h[b, :, b, :] += blocks[p]
+        h[a, :, b, :] -= blocks[p]
+        h[b, :, a, :] -= blocks[p]
+    return h.reshape(3 * n, 3 * n)
+
+
+@pytest.mark.parametrize(
+    ("law", "options"),
+    [(HERTZ, ""), (Law("power", 5.0), "safety 0.3"), (Law("piecewise"), "fphi 0.02 eta 2.0"),
+     (Law("power", 2.5), "radius 1.3 safety 1.0")],
+    ids=["hertz", "quintic", "piecewise", "generic"],
+)
+def test_auto_time_step_equals_bound(packing, law: Law, options: str) -> None:
+    """f_ID and the time step chosen when none is set equal safety / (M max sum k)."""
+    pack = packing(250, tilts=(0.2, 0.1, -0.15), maxiter=60)
+    words = dict(zip(options.split()[::2], map(float, options.split()[1::2]), strict=True))
+    lmp = open_lammps()
+    try:
+        start(lmp, pack.datafile, law.pair_style)
+        lmp.command(f"fix flow all spg/overdamped {options}")
+        evaluate(lmp)
+        s = state(lmp)
+        scalar = lmp.extract_fix("flow", 0, 0)
+        dt = lmp.extract_global("dt")
+    finally:
+        lmp.close()
+    m = mobility(words.get("radius", s.radius.mean()), words.get("eta", 1.0),
+                 words.get("fphi", 0.01))
+    c = find_contacts(s.x, s.radius, s.box)
+    expected = words.get("safety", 0.5) / (m * stiffness_sums(c, law, pack.n).max())
+    assert scalar == pytest.approx(expected, rel=1e-12)
+    assert dt == pytest.approx(expected, rel=1e-12)
+
+
+def test_auto_time_step_under_shear_keeps_the_rate(packing) -> None:
+    """With fix deform and no timestep, the chosen dt still shears at the requested rate."""
+    pack = packing(250, seed=4)
+    gdot, steps = 1e-5, 20
+    lmp = open_lammps()
+    try:
+        start(lmp, pack.datafile)
+        lmp.commands_string(f"""
+            change_box all triclinic
+            fix shear all deform 1 xy erate {gdot} remap v
+            fix flow all spg/overdamped shear yes
+            run {steps}
+            """)
+        dt = lmp.extract_global("dt")
+        box = state(lmp).box
+    finally:
+        lmp.close()
+    assert dt > 10.0  # the stiffness bound, not LAMMPS's default 0.005
+    assert box.tilts[0] == pytest.approx(gdot * box.lengths[1] * steps * dt, rel=1e-12)
+
+
+def test_euler_is_stable_at_the_bound_and_not_far_beyond(packing, rng) -> None:
+    """At safety 1 relaxation is monotone; above 2 / (M lambda_max) it goes unstable.
+
+    The bound must be a true one (below the exact limit 2 / (M lambda_max) from the Hessian)
+    and not too conservative (within a factor 4 of it).
+    """
+    pack = packing(250, seed=5, maxiter=5000)
+    lmp = open_lammps()
+    try:
+        start(lmp, pack.datafile)
+        lmp.command("fix flow all spg/overdamped safety 1.0")
+        evaluate(lmp)
+        s = state(lmp)
+        dt_auto = lmp.extract_fix("flow", 0, 0)
+    finally:
+        lmp.close()
+    c = find_contacts(s.x, s.radius, s.box)
+    m = mobility(s.radius.mean())
+    lam = np.linalg.eigvalsh(hessian(c, HERTZ, pack.n))[-1]
+    dt_exact = 2.0 / (m * lam)
+    assert 0.25 * dt_exact < dt_auto <= dt_exact
+
+    x_kicked = s.x + rng.normal(scale=1e-3, size=s.x.shape)
+    for dt, stable in ((dt_auto, True), (1.5 * dt_exact, False)):
+        lmp = open_lammps()
+        try:
+            start(lmp, pack.datafile)
+            set_positions(lmp, x_kicked)
+            lmp.commands_string(f"timestep {float(dt)!r}\nfix flow all spg/overdamped")
+            evaluate(lmp)
+            energies = [energy(lmp)]
+            for _ in range(30):
+                lmp.command("run 5 post no")
+                energies.append(energy(lmp))
+        finally:
+            lmp.close()
+        if stable:
+            assert np.all(np.diff(energies) <= 1e-14 * energies[0])
+        else:
+            # the stiffest mode grows until the contacts soften: the energy rises for good
+            assert max(energies) > 3.0 * energies[0]
+            assert energies[-1] > 2.0 * energies[0]
