@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.errors import FitError, MissingColumnsError, UnknownLawError
+from analysis.errors import FitError, InvalidValueError, MissingColumnsError, UnknownLawError
 from analysis.fits import (
     FitResult,
     fit_contacts,
@@ -405,7 +405,7 @@ def master_data(
         y_err, ordered.
     """
     if scaling not in SCALINGS:
-        raise ValueError(f"scaling must be one of {SCALINGS}, got {scaling!r}")
+        raise InvalidValueError("scaling", scaling, f"one of {SCALINGS}")
     columns = [*CURVE_KEYS, "rate_Estar", "G", "sigma_y", "gamma_y", "scaling", "x",
                "quantity", "y", "y_err", "ordered"]
     moduli = statics_mean(statics)[["law", "phi", "G"]].copy()

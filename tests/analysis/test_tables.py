@@ -8,7 +8,7 @@ import pytest
 from synthetic_campaign import EPS0, G0, GAMMA_Y, LAWS, MASTER, PHI_C, PHIS, RATES, SEEDS, true_G
 
 from analysis import tables
-from analysis.errors import MissingColumnsError, UnknownLawError
+from analysis.errors import InvalidValueError, MissingColumnsError, UnknownLawError
 
 
 def row(frame: pd.DataFrame, **where) -> pd.Series:
@@ -140,8 +140,9 @@ def test_master_data(statics, flow):
     assert r["gamma_y"] == pytest.approx(GAMMA_Y, rel=0.1)
     assert set(data["quantity"]) == {"sigma", "N1", "-N2"}
     assert (data[data["quantity"] == "-N2"]["y"] > 0).all()
-    with pytest.raises(ValueError):
+    with pytest.raises(InvalidValueError) as info:
         tables.master_data(mean, tables.fits_hb(mean), statics, "bogus")
+    assert info.value.value == "bogus"
 
 
 def test_empty_master_when_no_yield(statics, flow):
