@@ -42,4 +42,4 @@ nearfield:                   # Fig. 4: near-field drag on/off, piecewise law
   mu_phi: [0.80]
 
 ordering:
-  threshold: 0.1             # layering score S(k_y)/N above which a run is kept out of the fits
+  threshold: 0.15            # layering score S(k_y)/N (disordered: ~3/N) above which a run is kept out of the fits

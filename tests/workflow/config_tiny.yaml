@@ -32,4 +32,4 @@ nearfield:
   mu: [0.1]
   mu_phi: [0.85]
 ordering:
-  threshold: 0.1
+  threshold: 0.5             # N = 64: the disordered baseline S(k_y)/N is ~0.05

@@ -1,0 +1,85 @@
+"""The tiny campaign end to end: real LAMMPS runs, real Snakemake, real HDF5 files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from snakemake_runner import TINY, load_config, snakemake
+
+from analysis.io import read_timeseries
+
+pytestmark = [pytest.mark.workflow, pytest.mark.slow]
+
+TABLES = ["statics", "flow", "flow_mean", "fits_statics", "fits_hb", "fits_master"]
+FIGURES = [
+    "fig2_modulus",
+    "fig3_contacts",
+    "fig4_nearfield",
+    "fig5_flow_curves",
+    "fig6_master_curves",
+    "fig7_alt_scaling",
+    "figS2_yield_stress",
+]
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory) -> Path:
+    """Working directory of one complete run of the tiny campaign."""
+    workdir = tmp_path_factory.mktemp("tiny")
+    result = snakemake("--cores", "2", "--configfile", str(TINY), cwd=workdir, timeout=900)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return workdir
+
+
+def test_every_table_and_figure_is_made(campaign: Path):
+    results = campaign / "results" / "tiny"
+    for name in TABLES:
+        table = pd.read_csv(results / "tables" / f"{name}.csv")
+        assert len(table) > 0, name
+    for name in FIGURES:
+        for ext in ("png", "pdf"):
+            assert (results / "figures" / f"{name}.{ext}").stat().st_size > 1000
+
+
+def test_second_run_has_nothing_to_do(campaign: Path):
+    result = snakemake("--cores", "2", "--configfile", str(TINY), cwd=campaign)
+    assert result.returncode == 0, result.stderr
+    assert "Nothing to be done" in result.stdout + result.stderr
+
+
+def test_tables_cover_the_grid(campaign: Path):
+    config = load_config(TINY)
+    tables = campaign / "results" / "tiny" / "tables"
+    statics = pd.read_csv(tables / "statics.csv")
+    assert len(statics) == len(config["laws"]) * len(config["phi"]) * len(config["seeds"])
+    assert (statics["G"] > 0).all() and (statics["G_shear"] > 0).all()
+    assert (statics["Z_no_rattlers"] >= 6.0).all()  # jammed: at least isostatic
+    flow = pd.read_csv(tables / "flow.csv")
+    rates = sorted(flow["rate_G"].round(12).unique())
+    np.testing.assert_allclose(rates, sorted(config["shear"]["rates"]), rtol=1e-6)
+    assert set(flow["nearfield"]) == {"none", "ehd", "mu"}
+
+
+def test_steady_average_is_traceable_to_the_hdf5_file(campaign: Path):
+    """Recompute one steady average from the run's time series, independently."""
+    config = load_config(TINY)
+    flow = pd.read_csv(campaign / "results" / "tiny" / "tables" / "flow.csv")
+    row = flow[(flow["law"] == "power1.5") & (flow["nearfield"] == "none")].iloc[0]
+    path = (
+        campaign / "results" / "tiny" / "shear" / "law~power1.5" / "nearfield~none"
+        / f"phi~{row['phi']:g}" / f"rate_G~{row['rate_G']:g}" / f"seed~{row['seed']}"
+        / "stress.h5"
+    )
+    frame, attrs = read_timeseries(path)
+    steady = frame["strain"] >= frame["strain"].max() - config["shear"]["strain_steady"]
+    sigma = frame.loc[steady, "sigma_xy"].mean()
+    n1 = (frame.loc[steady, "sigma_xx"] - frame.loc[steady, "sigma_yy"]).mean()
+    assert row["sigma"] == pytest.approx(sigma, rel=1e-12)
+    assert row["N1"] == pytest.approx(n1, rel=1e-10, abs=1e-15)
+    assert attrs["law"] == "power1.5" and attrs["seed"] == row["seed"]
+    assert attrs["config"]["campaign"] == "tiny"
+    assert attrs["versions"]["lammps"].startswith("2025.7.22")
+    assert frame["strain"].iloc[-1] == pytest.approx(config["shear"]["strain_total"], rel=0.01)
