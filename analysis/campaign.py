@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.errors import TooFewPointsError
-from analysis.lammps_data import Configuration, StaticsProtocol
+from analysis.io import Configuration, StaticsProtocol
 from analysis.statics import (
     StretchModulus,
     combine_axes,
@@ -25,7 +25,9 @@ from analysis.steady import steady_stresses
 from analysis.structure import is_ordered, layering_order
 
 
-def even_part(delta: np.ndarray, energy: np.ndarray, energy0: float) -> tuple[np.ndarray, np.ndarray]:
+def even_part(
+    delta: np.ndarray, energy: np.ndarray, energy0: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The even part of U(delta) - U(0) on delta > 0.
 
     A finite packing carries a residual anisotropic stress, which adds a term linear
@@ -42,8 +44,10 @@ def even_part(delta: np.ndarray, energy: np.ndarray, energy0: float) -> tuple[np
     delta = np.asarray(delta, dtype=float)
     energy = np.asarray(energy, dtype=float)
     positive = np.sort(delta[delta > 0])
-    pairs = [(d, energy[delta == d][0], energy[np.isclose(delta, -d, rtol=1e-12, atol=0)])
-             for d in positive]
+    pairs = [
+        (d, energy[delta == d][0], energy[np.isclose(delta, -d, rtol=1e-12, atol=0)])
+        for d in positive
+    ]
     kept = [(d, 0.5 * (up + down[0]) - energy0) for d, up, down in pairs if down.size]
     if not kept:
         return np.empty(0), np.empty(0)
@@ -90,7 +94,9 @@ def statics_record(
             per_axis[axis] = StretchModulus(np.nan, np.nan, np.nan, 0.0, 0, 0.0, plastic=True)
     combined = combine_axes(list(per_axis.values()))
     gamma, sigma_xy = protocol.shear
-    shear = modulus_from_shear(np.concatenate([[0.0], gamma]), np.concatenate([[protocol.sigma_xy0], sigma_xy]))
+    shear = modulus_from_shear(
+        np.concatenate([[0.0], gamma]), np.concatenate([[protocol.sigma_xy0], sigma_xy])
+    )
     record: dict[str, Any] = {
         "N": protocol.n_particles,
         "G": combined.G,

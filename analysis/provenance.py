@@ -8,8 +8,18 @@ from typing import Any
 
 from analysis.lammps_plugin import repo_root
 
-PACKAGES = ("lammps", "mpich", "numpy", "scipy", "pandas", "h5py", "snakemake", "spheropack",
-            "freud-analysis", "spg-flow")
+PACKAGES = (
+    "lammps",
+    "mpich",
+    "numpy",
+    "scipy",
+    "pandas",
+    "h5py",
+    "snakemake",
+    "spheropack",
+    "freud-analysis",
+    "spg-flow",
+)
 
 
 def software_versions() -> dict[str, str]:
@@ -23,14 +33,18 @@ def software_versions() -> dict[str, str]:
     try:
         versions["git_commit"] = subprocess.run(
             ["git", "-C", str(repo_root()), "describe", "--always", "--dirty", "--abbrev=12"],
-            capture_output=True, text=True, check=True,
+            capture_output=True,
+            text=True,
+            check=True,
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         versions["git_commit"] = "unknown"
     return versions
 
 
-def run_attributes(run: dict[str, Any], rate_estar: float, config: dict[str, Any]) -> dict[str, Any]:
+def run_attributes(
+    run: dict[str, Any], rate_estar: float, config: dict[str, Any]
+) -> dict[str, Any]:
     """File attributes of a shear run's HDF5 time series.
 
     Parameters

@@ -14,9 +14,7 @@ SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
 TINY = REPO / "tests" / "workflow" / "config_tiny.yaml"
 
 
-def snakemake(
-    *args: str, cwd: Path, timeout: float = 120.0
-) -> subprocess.CompletedProcess[str]:
+def snakemake(*args: str, cwd: Path, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
     """Run snakemake on the repository's Snakefile with ``cwd`` as working directory.
 
     The command is killed (not only terminated) at the timeout: Snakemake ignores

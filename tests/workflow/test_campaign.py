@@ -69,8 +69,15 @@ def test_steady_average_is_traceable_to_the_hdf5_file(campaign: Path):
     flow = pd.read_csv(campaign / "results" / "tiny" / "tables" / "flow.csv")
     row = flow[(flow["law"] == "power1.5") & (flow["nearfield"] == "none")].iloc[0]
     path = (
-        campaign / "results" / "tiny" / "shear" / "law~power1.5" / "nearfield~none"
-        / f"phi~{row['phi']:g}" / f"rate_G~{row['rate_G']:g}" / f"seed~{row['seed']}"
+        campaign
+        / "results"
+        / "tiny"
+        / "shear"
+        / "law~power1.5"
+        / "nearfield~none"
+        / f"phi~{row['phi']:g}"
+        / f"rate_G~{row['rate_G']:g}"
+        / f"seed~{row['seed']}"
         / "stress.h5"
     )
     frame, attrs = read_timeseries(path)

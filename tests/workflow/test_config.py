@@ -6,7 +6,6 @@ import re
 from pathlib import Path
 
 import pytest
-
 from snakemake_runner import REPO, TINY, load_config, snakemake, write_config
 
 SHIPPED = [REPO / "config" / "config.yaml", REPO / "config" / "paper.yaml", TINY]
@@ -20,6 +19,7 @@ def job_counts(output: str) -> dict[str, int]:
 
 def expected_shear_runs(config: dict) -> int:
     """Shear runs of a config, counted from its grid independently of the workflow."""
+
     def n_rates(law: str) -> int:
         return len(config["shear"].get("law_rates", {}).get(law, config["shear"]["rates"]))
 
@@ -37,7 +37,9 @@ def test_lint_is_clean():
 
 @pytest.mark.parametrize("configfile", SHIPPED, ids=lambda p: p.name)
 def test_dry_run_lists_every_job(configfile: Path, tmp_path: Path):
-    result = snakemake("--dry-run", "--quiet", "rules", "--configfile", str(configfile), cwd=tmp_path)
+    result = snakemake(
+        "--dry-run", "--quiet", "rules", "--configfile", str(configfile), cwd=tmp_path
+    )
     assert result.returncode == 0, result.stderr
     counts = job_counts(result.stdout + result.stderr)
     config = load_config(configfile)

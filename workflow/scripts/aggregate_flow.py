@@ -5,8 +5,7 @@ import logging
 import pandas as pd
 
 from analysis.campaign import flow_record
-from analysis.io import read_timeseries, write_table
-from analysis.lammps_data import read_lammps_data
+from analysis.io import read_lammps_data, read_timeseries, write_table
 from analysis.tables import flow_mean
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.INFO)

@@ -3,8 +3,7 @@
 import logging
 
 from analysis.campaign import modulus_summary, statics_record
-from analysis.io import read_contacts, write_json
-from analysis.lammps_data import read_statics_protocol
+from analysis.io import read_contacts, read_statics_protocol, write_json
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.INFO)
 records = []
@@ -16,7 +15,13 @@ for seed, protocol, contacts in zip(
         read_contacts(contacts),
         rattler_contacts=snakemake.params.rattler_contacts,
     )
-    records.append({"law": snakemake.wildcards.law, "phi": float(snakemake.wildcards.phi),
-                    "seed": int(seed), **record})
+    records.append(
+        {
+            "law": snakemake.wildcards.law,
+            "phi": float(snakemake.wildcards.phi),
+            "seed": int(seed),
+            **record,
+        }
+    )
     logging.info("seed %s: %s", seed, record)
 write_json(snakemake.output.modulus, {**modulus_summary(records), "seeds": records})

@@ -2,7 +2,7 @@
 
 import logging
 
-from analysis.lammps_data import write_lammps_data
+from analysis.io import write_lammps_data
 from analysis.packing import jammed_packing
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.INFO)
@@ -14,7 +14,9 @@ packing = jammed_packing(
     seed=p.seed,
     growth_rate=p.growth_rate,
 )
-logging.info("seed %d: phi = %.6f (%s), box %.6f", p.seed, packing.phi, packing.status, packing.box_length)
+logging.info(
+    "seed %d: phi = %.6f (%s), box %.6f", p.seed, packing.phi, packing.status, packing.box_length
+)
 write_lammps_data(
     snakemake.output.data,
     packing.positions,
