@@ -253,3 +253,40 @@ def test_halving_the_time_step_keeps_the_steady_stress(packing) -> None:
     assert sxy1 > 0.0 and n1_1 > 0.0
     assert abs(sxy2 - sxy1) < 0.01 * sxy1
     assert abs(n1_2 - n1_1) < 0.02 * n1_1
+
+
+def test_halving_the_auto_time_step_keeps_the_startup_stress(packing) -> None:
+    """At a low rate, where the stability bound sets dt, halving it keeps the stress curve.
+
+    Start-up shear of the jammed packing at eta_s gdot / E* = 1e-6 with dt = f_ID (0.5 x the
+    stiffness bound) and f_ID / 2: from the same start, before plastic events make the two
+    runs part, sigma_xy(gamma) averaged over gamma = 0.02 ... 0.05 agrees to 1%.
+    """
+    pack = packing(250, seed=1)
+    gdot, strain = 1e-6, 0.05
+    curves = []
+    for divide in (1.0, 2.0):
+        lmp = open_lammps()
+        try:
+            start(lmp, pack.datafile)
+            lmp.commands_string("change_box all triclinic\nfix flow all spg/overdamped\nrun 0")
+            dt = lmp.extract_fix("flow", 0, 0) / divide
+            steps = int(round(strain / (gdot * dt)))
+            lmp.commands_string(f"""
+                unfix flow
+                timestep {dt!r}
+                fix shear all deform 1 xy erate {gdot} remap v
+                fix flow all spg/overdamped shear yes
+                """)
+            curve = []
+            for _ in range(steps // 10):
+                lmp.command("run 10 post no")
+                curve.append((lmp.extract_global("ntimestep") * dt * gdot,
+                              -lmp.numpy.extract_compute("press", 0, 1)[3]))
+            curves.append(np.array(curve))
+        finally:
+            lmp.close()
+    window = np.linspace(0.02, 0.05, 31)
+    coarse, fine = (np.interp(window, c[:, 0], c[:, 1]).mean() for c in curves)
+    assert coarse > 0.0
+    assert abs(fine - coarse) < 0.01 * coarse
