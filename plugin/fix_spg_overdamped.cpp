@@ -218,7 +218,11 @@ void FixSPGOverdamped::hold_box()
 /* ----------------------------------------------------------------------
    affine step: keep the fractional coordinates the atoms had in the box of
    the forces, in the box fix deform has just set (one step dt h_rate later;
-   a flip in between changes only the representation of the same lattice)
+   a flip in between changes only the representation of the same lattice).
+   Ghosts are mapped too: the map takes an image x + H_old m of an atom to
+   the image of the mapped atom in the new box, so ghosts stay consistent
+   for whatever reads them before the next communication (computes at
+   output time, f_ID), without an extra forward communication.
 ------------------------------------------------------------------------- */
 
 void FixSPGOverdamped::end_of_step()
@@ -226,9 +230,9 @@ void FixSPGOverdamped::end_of_step()
   if (!shear) return;
   double **x = atom->x;
   const int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
+  const int nall = atom->nlocal + atom->nghost;
   double lamda[3];
-  for (int i = 0; i < nlocal; i++)
+  for (int i = 0; i < nall; i++)
     if (mask[i] & groupbit) {
       domain->x2lamda(x[i], lamda, boxlo_force, h_inv_force);
       domain->lamda2x(lamda, x[i]);

@@ -3,8 +3,8 @@
 The wheel's `lmp` runs the same input serially and under `mpirun -np 2` (and with newton off,
 where pairs across ranks are computed on both sides). The run shears a jammed Hertz packing with
 EHD and friction (ghost velocities across ranks and across the sheared
-boundary) through two box flips; positions, velocities, forces, stress and contact statistics
-at the end must agree.
+boundary) through two box flips; positions, velocities, forces, stress, contact statistics and
+the stiffness bound of the time step at the end must agree.
 """
 
 from __future__ import annotations
@@ -39,7 +39,8 @@ thermo_style custom step c_press[*] c_cp c_cp[1] c_cp[2]
 thermo 50
 run 200
 print "$(c_press[1]:%.17g) $(c_press[2]:%.17g) $(c_press[3]:%.17g) $(c_press[4]:%.17g) &
-$(c_press[5]:%.17g) $(c_press[6]:%.17g) $(c_cp:%.17g) $(c_cp[1]:%.17g) $(c_cp[2]:%.17g)" &
+$(c_press[5]:%.17g) $(c_press[6]:%.17g) $(c_cp:%.17g) $(c_cp[1]:%.17g) $(c_cp[2]:%.17g) &
+$(f_flow:%.17g)" &
 file stress.txt screen no
 print "$(xlo:%.17g) $(ylo:%.17g) $(zlo:%.17g) $(lx:%.17g) $(ly:%.17g) $(lz:%.17g) &
 $(xy:%.17g) $(xz:%.17g) $(yz:%.17g)" file box.txt screen no
@@ -83,3 +84,5 @@ def test_two_ranks_reproduce_one(packing, tmp_path: Path, newton: str) -> None:
     np.testing.assert_allclose(sb[:6], sa[:6], rtol=0.0, atol=1e-8 * np.abs(sa[:6]).max())
     assert sb[7] == sa[7]  # number of contacts
     np.testing.assert_allclose(sb[[6, 8]], sa[[6, 8]], rtol=1e-8)
+    # the stiffness bound gathers per-atom sums over ranks (reverse communication)
+    assert sb[9] == pytest.approx(sa[9], rel=1e-8)

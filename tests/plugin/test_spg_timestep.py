@@ -135,3 +135,30 @@ def test_euler_is_stable_at_the_bound_and_not_far_beyond(packing, rng) -> None:
             # the stiffest mode grows until the contacts soften: the energy rises for good
             assert max(energies) > 3.0 * energies[0]
             assert energies[-1] > 2.0 * energies[0]
+
+
+def test_bound_after_sheared_steps_sees_the_current_configuration(packing) -> None:
+    """f_ID read between runs of a sheared system equals the bound of the state then.
+
+    f_ID is evaluated on demand from owned and ghost atoms, so this also checks that ghost
+    positions are consistent with the owned ones and the box after the affine step.
+    """
+    pack = packing(250, tilts=(0.0, 0.0, 0.0), seed=7, maxiter=60)
+    lmp = open_lammps()
+    try:
+        start(lmp, pack.datafile)
+        lmp.commands_string("""
+            change_box all triclinic
+            timestep 20.0
+            fix shear all deform 1 xy erate 2e-3 remap v
+            fix flow all spg/overdamped shear yes
+            run 30
+            """)
+        s = state(lmp)
+        scalar = lmp.extract_fix("flow", 0, 0)
+    finally:
+        lmp.close()
+    assert s.box.tilts[0] != 0.0
+    c = find_contacts(s.x, s.radius, s.box)
+    expected = 0.5 / (mobility(s.radius.mean()) * stiffness_sums(c, HERTZ, pack.n).max())
+    assert scalar == pytest.approx(expected, rel=1e-10)

@@ -38,12 +38,21 @@ def test_virial_equals_kirkwood_stress(packing, rng, law: Law, newton: bool) -> 
     lmp = open_lammps()
     try:
         start(lmp, pack.datafile, f"{law.pair_style} ehd yes mu 0.1", newton=newton)
+        lmp.commands_string("""
+            compute sa all stress/atom NULL virial
+            compute ssum all reduce sum c_sa[*]
+            thermo_style custom step c_epot c_press[*] c_ssum[*]
+            """)
         set_velocities(lmp, v)
         evaluate(lmp)
         s = state(lmp)
         p_lammps = virial(lmp)
+        per_atom_sum = np.array(lmp.numpy.extract_compute("ssum", 0, 1), dtype=float)
     finally:
         lmp.close()
+    # the per-atom virials (stress/atom holds -P_i V_i) add up to the global one
+    np.testing.assert_allclose(-per_atom_sum / s.box.volume, p_lammps, rtol=1e-10,
+                               atol=1e-14 * np.abs(p_lammps).max())
     c = find_contacts(s.x, s.radius, s.box)
     fpair = pair_forces(c, law, v, **NEAR)
     f_ref = atom_forces(c, fpair, pack.n)
