@@ -203,6 +203,11 @@ def nearfield_params(wildcards):
     return nearfield_args(wildcards.nearfield)
 
 
+def ghost_velocity(wildcards):
+    """Ghost atoms carry velocities only for the near-field drag (it halves the comm cost)."""
+    return "no" if wildcards.nearfield == "none" else "yes"
+
+
 def statics_files(name):
     """Input function: the file ``name`` of the statics of every seed of a (law, phi)."""
 

@@ -20,6 +20,7 @@ rule shear:
     params:
         law=law_params,
         nearfield=nearfield_params,
+        ghost_velocity=ghost_velocity,
         rate=rate_estar,
         outdir=RUN_DIR,
         strain_total=SHEAR["strain_total"],
@@ -41,6 +42,7 @@ rule shear:
         " -var data_in {input.start}"
         " -var law '{params.law}'"
         " -var nearfield '{params.nearfield}'"
+        " -var ghost_velocity {params.ghost_velocity}"
         " -var rate {params.rate}"
         " -var strain_total {params.strain_total}"
         " -var strain_sample {params.strain_sample}"
