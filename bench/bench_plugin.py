@@ -1,6 +1,6 @@
 """Throughput of the SPG plugin against stock LAMMPS styles on one N = 10,000 packing.
 
-Usage: ``python bench/bench_plugin.py [--n 10000] [--steps 200] [--reps 3] [--strain 1e-5]``
+Usage: ``python bench/bench_plugin.py [--n 10000] [--steps 500] [--reps 5] [--strain 1e-5 1e-3]``
 (serial).
 
 One jammed-ish Hertz packing (phi = 0.80, radii uniform with std/mean = 0.2, random positions
@@ -127,6 +127,11 @@ def cpu_model() -> str:
     return platform.machine()
 
 
+def load() -> str:
+    """The system load averages, to judge the spread of the timings."""
+    return ", ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
 def lammps_version() -> str:
     """Version of the LAMMPS library the plugin runs in."""
     lmp = open_lammps()
@@ -210,7 +215,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=10_000)
     parser.add_argument("--steps", type=int, default=500)
-    parser.add_argument("--reps", type=int, default=3)
+    parser.add_argument("--reps", type=int, default=5)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--strain", type=float, nargs="+", default=[1e-5, 1e-3],
                         help="shear strain per step (one benchmark per value)")
@@ -221,7 +226,8 @@ def main() -> None:
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores; python {platform.python_version()}, "
           f"LAMMPS {lammps_version()}")
     print("neighbor skin 0.3 bin, rebuild check every step, comm_modify vel yes in every set-up;")
-    print("p-steps/s = N x steps / LAMMPS loop time; rel. = median relative to spg\n")
+    print("p-steps/s = N x steps / LAMMPS loop time; rel. = median relative to spg")
+    print(f"load average at start (1, 5, 15 min): {load()}\n")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         data = relax(write_packing(folder / "random.data", args.n, args.seed),
@@ -229,6 +235,7 @@ def main() -> None:
         for strain in args.strain:
             out = benchmark(data, folder, strain, args.steps, args.reps, args.n)
             report(out, strain)
+    print(f"load average at end (1, 5, 15 min): {load()}")
     print(f"At equal shear rate the inertial granular+viscous set-up needs "
           f"{out['spg']['dt'] / out['granular+viscous']['dt']:.3g} times more steps per strain "
           "unit: its time step is bounded by the damping time m / gamma, not by the contacts.")

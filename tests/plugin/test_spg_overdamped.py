@@ -2,7 +2,8 @@
 
 Checks the affine motion of non-touching spheres through many box flips, Lees-Edwards
 consistency of a contact that straddles the y boundary, the relaxation of a compressed pair
-against an independent ODE solution, and the time-step independence of the steady stress.
+against an independent ODE solution, and the time-step independence of the steady stress
+(at a high rate) and of the start-up stress (at a low rate, where stability sets dt).
 """
 
 from __future__ import annotations
@@ -219,7 +220,7 @@ def test_halving_the_time_step_keeps_the_steady_stress(packing) -> None:
 
     N = 250 at phi = 0.8, eta_s gdot / E* = 1e-3, averaged over strain 2 ... 8 (start-up
     transients last 1-2 strain units). dt = 10 gives 0.01 strain per step and is well inside
-    the stability bound (about 100 here). At rates of 1e-4 and below the flow is a chaotic
+    the stability bound (about 200 here). At rates of 1e-4 and below the flow is a chaotic
     sequence of plastic events: two runs of any two time steps then differ by a few percent
     over tens of strain units for statistical reasons alone, so that rate cannot resolve a
     1% criterion in a test of this size.
