@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
@@ -755,3 +756,50 @@ def read_statics_protocol(path: PathLike) -> StaticsProtocol:
         stretch={k: tuple(np.array(v).T) for k, v in stretch.items()},
         shear=tuple(np.array(shear).T) if shear else (np.empty(0), np.empty(0)),
     )
+
+
+@dataclass(frozen=True)
+class ShearLog:
+    """What the log of one ``in.shear`` run says about its cost.
+
+    Attributes
+    ----------
+    dt : float
+        Time step (eta_s/E*).
+    loop_seconds : float
+        Wall time of the MD loops, summed over the run's chunks (s).
+    steps : int
+        Time steps run.
+    atoms : int
+        Particles.
+    procs : int
+        MPI ranks.
+    """
+
+    dt: float
+    loop_seconds: float
+    steps: int
+    atoms: int
+    procs: int
+
+
+_LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+_DT = re.compile(r"^shear: time step (\S+) eta_s/E\*")
+
+
+def read_shear_log(path: PathLike) -> ShearLog:
+    """Time step and loop timings of a finished shear run's LAMMPS log."""
+    dt = None
+    seconds, steps, atoms, procs = 0.0, 0, 0, 1
+    with open(path) as handle:
+        for line in handle:
+            if match := _DT.match(line):
+                dt = float(match.group(1))
+            elif match := _LOOP.match(line):
+                seconds += float(match.group(1))
+                procs = int(match.group(2))
+                steps += int(match.group(3))
+                atoms = int(match.group(4))
+    if dt is None or steps == 0:
+        raise FileFormatError(path, "no time step or no loop timing: not a finished shear run")
+    return ShearLog(dt=dt, loop_seconds=seconds, steps=steps, atoms=atoms, procs=procs)

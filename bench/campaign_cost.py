@@ -16,7 +16,7 @@ import pandas as pd
 import yaml
 
 from analysis.cost import campaign_core_hours, cost_table
-from analysis.io import read_json, read_shear_log
+from analysis.io import read_json, read_shear_log, read_timeseries
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -29,8 +29,6 @@ def measured_runs(results: Path, logs: Path, strain_step_max: float) -> list[dic
         if not series.exists():
             continue
         run = read_shear_log(log)
-        from analysis.io import read_timeseries
-
         _, attrs = read_timeseries(series)
         runs.append(
             {
@@ -74,9 +72,8 @@ def main() -> None:
     )
     per_law = estimate.groupby(["law", "nearfield"])["core_hours"].sum()
     print(per_law.to_string(float_format=lambda x: f"{x:.3g}"))
-    print(
-        f"total: {estimate['core_hours'].sum():.3g} core-hours in {len(estimate) * len(target['seeds'])} shear runs"
-    )
+    n_runs = len(estimate) * len(target["seeds"])
+    print(f"total: {estimate['core_hours'].sum():.3g} core-hours in {n_runs} shear runs")
     print("most expensive curves:")
     print(
         estimate.nlargest(5, "core_hours").to_string(index=False, float_format=lambda x: f"{x:.3g}")
