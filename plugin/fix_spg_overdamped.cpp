@@ -45,7 +45,7 @@ using namespace FixConst;
 
 FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), shear(0), fphi(0.01), eta(1.0), radius(-1.0), safety(0.5),
-    mobility(0.0), dt(0.0)
+    mobility(0.0), dt(0.0), first_run(1)
 {
   time_integrate = 1;
   scalar_flag = 1;    // f_ID: the time step allowed by the stiffness bound
@@ -85,7 +85,7 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
 
 int FixSPGOverdamped::setmask()
 {
-  return INITIAL_INTEGRATE | POST_FORCE | END_OF_STEP;
+  return INITIAL_INTEGRATE | PRE_EXCHANGE | POST_FORCE | END_OF_STEP;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -139,6 +139,27 @@ double FixSPGOverdamped::mean_radius()
   MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, world);
   if (global[1] == 0.0) error->all(FLERR, "Fix spg/overdamped: group {} has no atoms", group->names[igroup]);
   return global[0] / global[1];
+}
+
+/* ----------------------------------------------------------------------
+   the near-field drag of a step uses the velocities of the step before;
+   before the first step under shear, take those of the affine flow. It is
+   the only velocity field continuous across the Lees-Edwards images: with
+   the atoms at rest, say, every contact across the y boundary would feel
+   the drag of a relative velocity gdot Ly in the first step. Called before
+   the ghosts are set up, so they get these velocities too.
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::setup_pre_exchange()
+{
+  if (shear && first_run) {
+    double **x = atom->x;
+    double **v = atom->v;
+    const int *mask = atom->mask;
+    for (int i = 0; i < atom->nlocal; i++)
+      if (mask[i] & groupbit) stream_velocity(x[i], v[i]);
+  }
+  first_run = 0;
 }
 
 /* ----------------------------------------------------------------------
@@ -262,22 +283,35 @@ void FixSPGOverdamped::set_velocities()
     return;
   }
 
+  double stream[3];
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) {
+      stream_velocity(x[i], stream);
+      v[i][0] = stream[0] + m * f[i][0];
+      v[i][1] = stream[1] + m * f[i][1];
+      v[i][2] = stream[2] + m * f[i][2];
+    }
+}
+
+/* ----------------------------------------------------------------------
+   affine velocity of the box deformation at x: h_rate . lamda + h_ratelo
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::stream_velocity(const double *x, double *u)
+{
   const double *h_rate = domain->h_rate;
   const double *h_ratelo = domain->h_ratelo;
   const double *h_inv = domain->h_inv;
   const double *boxlo = domain->boxlo;
-  for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit) {
-      const double d0 = x[i][0] - boxlo[0];
-      const double d1 = x[i][1] - boxlo[1];
-      const double d2 = x[i][2] - boxlo[2];
-      const double l0 = h_inv[0] * d0 + h_inv[5] * d1 + h_inv[4] * d2;
-      const double l1 = h_inv[1] * d1 + h_inv[3] * d2;
-      const double l2 = h_inv[2] * d2;
-      v[i][0] = h_rate[0] * l0 + h_rate[5] * l1 + h_rate[4] * l2 + h_ratelo[0] + m * f[i][0];
-      v[i][1] = h_rate[1] * l1 + h_rate[3] * l2 + h_ratelo[1] + m * f[i][1];
-      v[i][2] = h_rate[2] * l2 + h_ratelo[2] + m * f[i][2];
-    }
+  const double d0 = x[0] - boxlo[0];
+  const double d1 = x[1] - boxlo[1];
+  const double d2 = x[2] - boxlo[2];
+  const double l0 = h_inv[0] * d0 + h_inv[5] * d1 + h_inv[4] * d2;
+  const double l1 = h_inv[1] * d1 + h_inv[3] * d2;
+  const double l2 = h_inv[2] * d2;
+  u[0] = h_rate[0] * l0 + h_rate[5] * l1 + h_rate[4] * l2 + h_ratelo[0];
+  u[1] = h_rate[1] * l1 + h_rate[3] * l2 + h_ratelo[1];
+  u[2] = h_rate[2] * l2 + h_ratelo[2];
 }
 
 /* ---------------------------------------------------------------------- */

@@ -15,6 +15,8 @@ class FixSPGOverdamped : public Fix {
 
   int setmask() override;
   void init() override;
+  void setup_pre_exchange() override;
+  void pre_exchange() override {}
   void setup(int) override;
   void initial_integrate(int) override;
   void post_force(int) override;
@@ -33,10 +35,12 @@ class FixSPGOverdamped : public Fix {
   double safety;       // fraction of the stability bound used as time step
   double mobility;     // M = fphi / (6 pi R eta)
   double dt;
+  int first_run;       // 1 until the first run of this fix has been set up
   // box of the last force evaluation (shear only): the affine step maps positions from it
   double boxlo_force[3], h_inv_force[6];
 
   void set_velocities();
+  void stream_velocity(const double *, double *);
   void hold_box();
   double mean_radius();
 };

@@ -82,12 +82,12 @@ def test_dilute_spheres_move_affinely_through_box_flips(tmp_path: Path) -> None:
     assert np.all(s.image[:, 1:] == 0)
 
 
-def pair_across(y_center: float, tmp_path: Path, name: str, gdot: float) -> Path:
-    """Data file of a compressed pair centred at height ``y_center`` in a 12^3 box.
+def pair_across(y_center: float, tmp_path: Path, name: str) -> Path:
+    """Data file of a compressed pair centred at height ``y_center`` in a 12^3 box, at rest.
 
-    The velocities are those of the affine flow, gdot (y - ylo) e_x: the near-field drag of the
-    first step uses them, and only a velocity field that streams with the Lees-Edwards images
-    gives every pair, wherever it lies, the same relative velocity.
+    At rest, the pair straddling the y boundary would have a relative velocity gdot Ly through
+    the Lees-Edwards images; the fix starts from the affine flow instead (the drag of the first
+    step uses it), so both pairs start alike.
     """
     radii = np.array([1.0, 0.8])
     rc = radii.prod() / radii.sum()
@@ -97,10 +97,7 @@ def pair_across(y_center: float, tmp_path: Path, name: str, gdot: float) -> Path
     center = np.array([6.0, y_center, 6.0])
     x = np.array([center + 0.5 * r * n, center - 0.5 * r * n])
     box = Box(np.zeros(3), np.full(3, 12.0))
-    x = np.mod(x, 12.0)
-    v = np.zeros_like(x)
-    v[:, 0] = gdot * x[:, 1]
-    return write_data(tmp_path / name, box, x, radii, v)
+    return write_data(tmp_path / name, box, np.mod(x, 12.0), radii)
 
 
 def sheared_pair_history(datafile: Path, chunks: int, gdot: float) -> list[State]:
@@ -123,16 +120,20 @@ def sheared_pair_history(datafile: Path, chunks: int, gdot: float) -> list[State
     return out
 
 
-def test_pair_across_y_boundary_moves_as_in_bulk(tmp_path: Path) -> None:
-    """A contact straddling the y boundary evolves exactly as the same contact mid-box.
+@pytest.mark.parametrize(("y_edge", "crosses"), [(0.05, False), (0.7, True)],
+                         ids=["straddling", "crossing"])
+def test_pair_across_y_boundary_moves_as_in_bulk(tmp_path: Path, y_edge: float,
+                                                 crosses: bool) -> None:
+    """A contact at the y boundary evolves exactly as the same contact mid-box.
 
     Under Lees-Edwards conditions only relative positions and velocities matter: the
     image across y carries the streaming velocity gdot Ly, so the drag and the motion must
-    not see the boundary, also when a sphere crosses it and while the box flips.
+    not see the boundary, whether the contact straddles it from the start or a sphere crosses
+    it later, and while the box flips.
     """
     chunks, gdot = 24, 5e-3
-    bulk = sheared_pair_history(pair_across(6.0, tmp_path, "bulk.data", gdot), chunks, gdot)
-    edge = sheared_pair_history(pair_across(0.7, tmp_path, "edge.data", gdot), chunks, gdot)
+    bulk = sheared_pair_history(pair_across(6.0, tmp_path, "bulk.data"), chunks, gdot)
+    edge = sheared_pair_history(pair_across(y_edge, tmp_path, "edge.data"), chunks, gdot)
     crossed = False
     for b, e in zip(bulk, edge, strict=True):
         d_bulk = minimum_image(b.x[0] - b.x[1], b.box)
@@ -140,7 +141,9 @@ def test_pair_across_y_boundary_moves_as_in_bulk(tmp_path: Path) -> None:
         np.testing.assert_allclose(d_edge, d_bulk, rtol=0.0, atol=1e-10)
         np.testing.assert_allclose(e.f, b.f, rtol=0.0, atol=1e-10 * np.abs(b.f).max())
         crossed |= bool(np.any(e.image[:, 1] != edge[0].image[:, 1]))
-    assert crossed  # a sphere of the edge pair went through the y boundary
+    assert crossed == crosses  # a sphere of the edge pair went through the y boundary
+    straddles = minimum_image(edge[0].x[0] - edge[0].x[1], edge[0].box)
+    assert crosses or abs(straddles[1]) < abs(edge[0].x[0, 1] - edge[0].x[1, 1])
     assert np.sum(np.diff([b.box.tilts[0] for b in bulk]) < 0.0) >= 1  # and the box flipped
     # the pair did move apart and rotate with the flow
     d0 = minimum_image(bulk[0].x[0] - bulk[0].x[1], bulk[0].box)
