@@ -396,7 +396,9 @@ def master_data(
       (``yield_stderr`` of the Herschel-Bulkley fit), so that the uncertainty of the
       normalisation enters the master-curve weights (treated as independent between rates).
 
-    Curves without a positive sigma_y or a G are left out.
+    Curves without a G, or whose sigma_y is not resolved (its 95% interval reaches down to
+    zero or below: the rates do not reach the yield plateau), are left out, since dividing
+    by an unresolved yield stress would put them anywhere.
 
     Returns
     -------
@@ -411,9 +413,12 @@ def master_data(
     moduli = statics_mean(statics)[["law", "phi", "G"]].copy()
     moduli["phi_key"] = _phi_key(moduli["phi"])
     yield_err = "yield_stderr" if "yield_stderr" in fits_hb.columns else None
+    lower = "yield_lo" if "yield_lo" in fits_hb.columns else "yield"
     picked = [*CURVE_KEYS, "yield"] + ([yield_err] if yield_err else [])
+    picked += [lower] if lower not in picked else []
     yields = fits_hb[fits_hb["quantity"] == "sigma"][picked].copy()
-    yields = yields[np.isfinite(yields["yield"]) & (yields["yield"] > 0)]
+    resolved = np.isfinite(yields["yield"]) & (yields["yield"] > 0) & (yields[lower] > 0)
+    yields = yields[resolved].drop(columns=[lower] if lower != "yield" else [])
     yields = yields.rename(columns={"yield": "sigma_y", "yield_stderr": "sigma_y_err"})
     if yield_err is None:
         yields["sigma_y_err"] = 0.0

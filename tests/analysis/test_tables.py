@@ -151,3 +151,13 @@ def test_empty_master_when_no_yield(statics, flow):
     hb["yield"] = np.nan
     assert tables.master_data(mean, hb, statics).empty
     assert tables.fits_master(mean, hb, statics).empty
+
+
+def test_unresolved_yield_stress_leaves_the_curve_out(statics, flow):
+    mean = tables.flow_mean(flow)
+    hb = tables.fits_hb(mean)
+    unresolved = (hb["law"] == "power1.5") & (hb["quantity"] == "sigma")
+    hb.loc[unresolved, "yield_lo"] = -hb.loc[unresolved, "yield"]  # interval reaches zero
+    data = tables.master_data(mean, hb, statics)
+    assert not (data["law"] == "power1.5").any()
+    assert (data["law"] != "power1.5").any()
