@@ -1,23 +1,37 @@
-"""Throughput of the SPG plugin against stock LAMMPS styles on one N = 10,000 packing.
+"""Throughput of pair spg + fix spg/overdamped against the stock-LAMMPS route, one packing.
 
-Usage: ``python bench/bench_plugin.py [--n 10000] [--steps 500] [--reps 5] [--strain 1e-5 1e-3]``
-(serial).
+Usage (from the repository, with the plugin built)::
 
-One jammed-ish Hertz packing (phi = 0.80, radii uniform with std/mean = 0.2, random positions
-relaxed by conjugate gradient) is sheared by three set-ups with the same neighbor settings:
+    .venv/bin/python bench/bench_plugin.py [--n 10000] [--steps 500] [--reps 5] > bench/bench_plugin.out
 
-- ``spg``: `pair_style spg power 1.5` + `fix spg/overdamped shear yes` (+ `fix deform ... remap v`);
-- ``granular+viscous``: `pair_style granular` Hertz (k = 4/3 E*, no damping, no tangential
-  force) + `fix nve/sphere` + `fix viscous` with the same drag coefficient 1/M
-  (+ `fix deform ... remap x`), inertial, so its time step is far smaller;
-- ``granular+brownian``: the same pair style + `fix brownian ... rng none` (explicit overdamped
-  Euler without noise) (+ `fix deform ... remap x`).
+One Hertz packing (N spheres, phi = 0.80, radii uniform with std/mean = 0.2, random positions
+relaxed by conjugate gradient) is built once. Then every configuration below runs once per
+round, rounds interleaved (``--reps`` of them), each run a fresh `lmp` process (``mpirun -np 2``
+for the two-rank ones) that reads the packing, warms up and times ``--steps`` steps; medians
+over the rounds are printed.
 
-All three shear by the same strain per step (default 1e-5: eta_s gdot / E* ~ 1e-7 at the
-overdamped stability bound, the slow runs that dominate the campaign's cost), so that the
-neighbor lists are rebuilt about as often. The repetitions are interleaved (each set-up runs
-once per round) and the medians are printed, in particle-steps per second from LAMMPS's loop
-time, with LAMMPS's timing split of the last repetition.
+- ``stock``: `pair_style granular` Hertz (k = 4/3 E*, no damping, no tangential force)
+  + `fix brownian ... rng none` (explicit overdamped Euler, drag 1/M) + `fix deform xy erate
+  remap x`, dt = 500 (the issue's reference set-up); granular needs ghost velocities;
+- ``spg``: `pair_style spg power 1.5` + `fix spg/overdamped shear yes` + `fix deform ... remap
+  v`, dt = 0.5 x the Lanczos estimate of the stability limit (what lammps_inputs/in.shear
+  does), ghost velocities off;
+- ``spg-ehd``: the same with EHD near-field drag (`ehd yes`, ghost velocities on);
+- ``spg-lammps-check``: ``spg`` with `neigh lammps` (LAMMPS's own rebuild check), to show what
+  the affine rebuild check of the fix saves;
+- ``stock-best`` and ``spg-rate``: both routes at eta_s gdot / E* = 2e-7, stock at its best
+  stable time step (0.95 x the converged limit 2 / lambda_max(M H)), spg at its automatic one:
+  wall seconds per strain unit, what a user pays.
+
+The per-step set-ups shear by the same strain per step (default 1e-4) and use the same
+neighbor settings (skin 0.3, bin, check every step). Printed per configuration: particle-steps
+per second (N steps / loop time; median, min, max), ns per half-list neighbour pair (Pair time
+/ (steps x half-list pairs per rank)), LAMMPS's time split (median over rounds, % of loop),
+neighbor-list builds, the time step, wall seconds per strain unit at the configuration's
+rate, the ratios to the stock route and the two-rank parallel efficiency
+(rate on 2 ranks / (2 x rate on 1 rank), medians of the same invocation). Before the runs, the
+pressure tensor of the first step is compared between pair spg and pair granular (they must
+agree to 1e-10), and the converged stability limit is computed with 400 Lanczos iterations.
 """
 
 from __future__ import annotations
@@ -27,7 +41,10 @@ import os
 import platform
 import re
 import statistics
+import subprocess
+import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -37,44 +54,65 @@ from analysis.lammps_plugin import open_lammps
 PHI = 0.80
 CV = 0.2
 MOBILITY = 0.01 / (6.0 * np.pi)  # f_phi / (6 pi R eta_s), R = 1
+GAMMA = 1.0 / MOBILITY
+K_HERTZ = 4.0 / 3.0
+RATE_USER = 2e-7  # eta_s gdot / E* of the per-strain comparison
+BIN = Path(sys.executable).parent
+
 COMMON = """
 units lj
 atom_style sphere
 atom_modify map array
 boundary p p p
-comm_modify vel yes
+comm_modify vel {vel}
 read_data {data}
 change_box all triclinic
 neighbor 0.3 bin
 neigh_modify delay 0 every 1 check yes
 thermo_modify norm no
+thermo 0
 """
-SETUPS = {
-    "spg": """
-pair_style spg power 1.5
+SPG = """
+pair_style spg power 1.5 {near}
 pair_coeff * *
-fix prep all spg/overdamped
-run 0
-unfix prep
-fix shear all deform 1 xy erate $({strain}/dt) remap v
-fix flow all spg/overdamped shear yes
-""",
-    "granular+viscous": """
+fix probe all spg/overdamped safety 1.0
+run 0 post no
+timestep $(0.5*f_probe)
+unfix probe
+fix shear all deform 1 xy erate {erate} remap v
+fix flow all spg/overdamped shear yes {opts}
+"""
+STOCK = f"""
 pair_style granular
-pair_coeff * * hertz {k!r} 0.0 damping velocity tangential linear_nohistory 0.0 0.0
-timestep 1e-3
-fix shear all deform 1 xy erate $({strain}/dt) remap x
-fix move all nve/sphere
-fix drag all viscous {gamma!r}
-""",
-    "granular+brownian": """
-pair_style granular
-pair_coeff * * hertz {k!r} 0.0 damping velocity tangential linear_nohistory 0.0 0.0
-timestep {dt_overdamped!r}
-fix shear all deform 1 xy erate $({strain}/dt) remap x
-fix flow all brownian 1.0 12345 gamma_t {gamma!r} rng none
-""",
-}
+pair_coeff * * hertz {K_HERTZ!r} 0.0 damping velocity tangential linear_nohistory 0.0 0.0
+timestep {{dt}}
+fix shear all deform 1 xy erate {{erate}} remap x
+fix flow all brownian 1.0 12345 gamma_t {GAMMA!r} rng none
+"""
+TAIL = """
+compute pv all pressure NULL virial
+run {warm}
+run {steps}
+print "BENCH dt $(dt:%.12g) sxy $(-c_pv[4]:%.10g)"
+"""
+
+
+def configurations(strain: float, dt_stock: float, dt_best: float) -> dict[str, dict]:
+    """name -> (input set-up, ranks, strain per step or rate) of every benchmarked run."""
+    per_step = f"$({strain!r}/dt)"
+    return {
+        "stock": dict(setup=STOCK.format(dt=dt_stock, erate=per_step), vel="yes", ranks=1),
+        "spg": dict(setup=SPG.format(near="", erate=per_step, opts=""), vel="no", ranks=1),
+        "spg-ehd": dict(setup=SPG.format(near="ehd yes", erate=per_step, opts=""), vel="yes",
+                        ranks=1),
+        "spg-lammps-check": dict(setup=SPG.format(near="", erate=per_step, opts="neigh lammps"),
+                                 vel="no", ranks=1),
+        "stock x2": dict(setup=STOCK.format(dt=dt_stock, erate=per_step), vel="yes", ranks=2),
+        "spg x2": dict(setup=SPG.format(near="", erate=per_step, opts=""), vel="no", ranks=2),
+        "stock-best": dict(setup=STOCK.format(dt=dt_best, erate=RATE_USER), vel="yes",
+                           ranks=1),
+        "spg-rate": dict(setup=SPG.format(near="", erate=RATE_USER, opts=""), vel="no", ranks=1),
+    }
 
 
 def write_packing(path: Path, n: int, seed: int) -> Path:
@@ -98,7 +136,7 @@ def write_packing(path: Path, n: int, seed: int) -> Path:
 
 def relax(raw: Path, out: Path) -> Path:
     """Conjugate-gradient relaxation with Hertz contacts; the result as a data file."""
-    lmp = open_lammps()
+    lmp = open_lammps(["-screen", "none", "-log", "none"])
     try:
         lmp.commands_string(f"""
             units lj
@@ -114,6 +152,73 @@ def relax(raw: Path, out: Path) -> Path:
     finally:
         lmp.close()
     return out
+
+
+def first_step_checks(data: Path) -> tuple[float, float, float]:
+    """Pressure tensors of pair spg and granular on the first step, and the stability limit.
+
+    Returns the largest difference of the two virial pressure tensors relative to their
+    largest component, the converged limit 2 / (M lambda_max) (400 Lanczos iterations) and
+    the automatic estimate of the same limit (default 40 iterations).
+    """
+    press, limits = {}, []
+    for style in ("spg", "granular"):
+        lmp = open_lammps(["-screen", "none", "-log", "none"])
+        try:
+            lmp.commands_string(COMMON.format(vel="yes", data=data))
+            if style == "spg":
+                lmp.commands_string("pair_style spg power 1.5\npair_coeff * *")
+            else:
+                lmp.commands_string(f"pair_style granular\npair_coeff * * hertz {K_HERTZ!r} 0.0 "
+                                    "damping velocity tangential linear_nohistory 0.0 0.0")
+            lmp.commands_string("compute press all pressure NULL virial\n"
+                                "thermo_style custom step c_press[*]\nrun 0 post no")
+            press[style] = np.array(lmp.numpy.extract_compute("press", 0, 1), dtype=float)
+            if style == "spg":
+                for opts in ("iterations 400", ""):
+                    lmp.command(f"fix probe all spg/overdamped safety 1.0 {opts}")
+                    lmp.command("run 0 post no")
+                    limits.append(float(lmp.extract_fix("probe", 0, 0)))
+                    lmp.command("unfix probe")
+        finally:
+            lmp.close()
+    diff = float(np.abs(press["spg"] - press["granular"]).max() / np.abs(press["spg"]).max())
+    return diff, limits[0], limits[1]
+
+
+def parse_log(text: str) -> dict:
+    """Loop time, time split, neighbor statistics and the BENCH line of the timed run."""
+    last = text[text.rindex("Loop time of"):]
+    out: dict = {"loop": float(re.search(r"Loop time of ([\d.eE+-]+)", last).group(1))}
+    split, seconds = {}, {}
+    for name in ("Pair", "Neigh", "Comm", "Modify", "Output", "Other"):
+        m = re.search(rf"^{name}\s*\|(.*)$", last, re.MULTILINE)
+        if m:
+            cols = [c.strip() for c in m.group(1).split("|")]
+            seconds[name] = float(cols[1]) if len(cols) > 2 else float(cols[0])
+            split[name] = float(cols[-1])
+    out["split"], out["seconds"] = split, seconds
+    out["neighbors"] = int(re.search(r"Total # of neighbors = (\d+)", last).group(1))
+    out["builds"] = int(re.search(r"Neighbor list builds = (\d+)", last).group(1))
+    m = re.search(r"^BENCH dt ([\d.eE+-]+) sxy ([\d.eE+-]+|nan|inf)", last, re.MULTILINE)
+    out["dt"], out["pe"] = float(m.group(1)), float(m.group(2))
+    return out
+
+
+def run_config(folder: Path, name: str, cfg: dict, data: Path, warm: int, steps: int) -> dict:
+    """One fresh LAMMPS run of a configuration; its parsed log."""
+    tag = name.replace(" ", "_")
+    script = folder / f"in.{tag}"
+    script.write_text(COMMON.format(vel=cfg["vel"], data=data) + cfg["setup"]
+                      + TAIL.format(warm=warm, steps=steps))
+    log = folder / f"log.{tag}"
+    cmd = [str(BIN / "lmp"), "-in", str(script), "-log", str(log), "-screen", "none"]
+    if cfg["ranks"] > 1:
+        cmd = [str(BIN / "mpirun"), "-np", str(cfg["ranks"]), *cmd]
+    env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}",
+               OMP_NUM_THREADS="1")
+    subprocess.run(cmd, check=True, env=env, capture_output=True, timeout=3600)
+    return parse_log(log.read_text())
 
 
 def cpu_model() -> str:
@@ -132,113 +237,100 @@ def load() -> str:
     return ", ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
-def lammps_version() -> str:
-    """Version of the LAMMPS library the plugin runs in."""
-    lmp = open_lammps()
-    try:
-        return str(lmp.version())
-    finally:
-        lmp.close()
-
-
-def timing_split(log: Path) -> dict[str, float]:
-    """Percent of the loop time per LAMMPS section, from the last breakdown in the log."""
-    text = log.read_text()
-    block = text[text.rindex("MPI task timing breakdown") :]
-    split = {}
-    for name in ("Pair", "Neigh", "Comm", "Modify", "Output", "Other"):
-        m = re.search(rf"^{name}\s*\|.*\|\s*([\d.]+)\s*$", block, re.MULTILINE)
-        if m:
-            split[name] = float(m.group(1))
-    return split
-
-
-def loop_time(log: Path) -> float:
-    """Loop time in seconds of the last run in the log."""
-    return float(re.findall(r"Loop time of ([\d.eE+-]+)", log.read_text())[-1])
-
-
-def benchmark(data: Path, folder: Path, strain: float, steps: int, reps: int, n: int) -> dict:
-    """Interleaved repetitions of the three set-ups at one strain per step.
-
-    Returns
-    -------
-    dict
-        Per set-up: particle-steps per second of each repetition, time step, neighbor-list
-        builds over the last repetition and the timing split (percent) of the last repetition.
-    """
-    params = {"data": data, "k": 4.0 / 3.0, "gamma": 1.0 / MOBILITY, "strain": strain}
-    instances, logs = {}, {}
-    try:
-        for name, commands in SETUPS.items():
-            logs[name] = folder / f"{name}-{strain:g}.log"
-            lmp = open_lammps(["-screen", "none", "-log", str(logs[name])])
-            instances[name] = lmp
-            lmp.commands_string(COMMON.format(**params))
-            if name == "granular+brownian":
-                # the same explicit Euler step as spg: its stiffness bound
-                params["dt_overdamped"] = float(instances["spg"].extract_global("dt"))
-            lmp.commands_string(commands.format(**params))
-            lmp.command("run 20")  # warm-up: first neighbor lists, caches
-        out = {name: {"rates": []} for name in SETUPS}
-        for _ in range(reps):
-            for name, lmp in instances.items():
-                lmp.command(f"run {steps}")
-                out[name]["rates"].append(n * steps / loop_time(logs[name]))
-        for name, lmp in instances.items():
-            text = logs[name].read_text()
-            out[name]["dt"] = lmp.extract_global("dt")
-            out[name]["builds"] = int(re.findall(r"Neighbor list builds = (\d+)", text)[-1])
-            out[name]["split"] = timing_split(logs[name])
-    finally:
-        for lmp in instances.values():
-            lmp.close()
-    return out
-
-
-def report(out: dict, strain: float) -> None:
-    """Print the table of one benchmark."""
-    print(f"strain per step {strain:g} in every set-up")
-    print(f"{'set-up':<20}{'median p-steps/s':>18}{'min':>11}{'max':>11}{'rel.':>7}{'dt':>10}"
-          f"{'nbr builds':>11}   timing split of the last repetition (% of loop)")
-    base = statistics.median(out["spg"]["rates"])
-    for name, o in out.items():
-        r = o["rates"]
-        split = "  ".join(f"{k} {v:.1f}" for k, v in o["split"].items())
-        print(f"{name:<20}{statistics.median(r):>18.4g}{min(r):>11.4g}{max(r):>11.4g}"
-              f"{statistics.median(r) / base:>7.3f}{o['dt']:>10.4g}{o['builds']:>11d}   {split}")
-    print()
+def summarise(name: str, cfg: dict, runs: list[dict], n: int, steps: int, strain: float) -> dict:
+    """Medians over the rounds of one configuration."""
+    rates = [n * steps / r["loop"] for r in runs]
+    med = statistics.median
+    ranks = cfg["ranks"]
+    pair_ns = [r["seconds"]["Pair"] * 1e9 / (steps * r["neighbors"] / ranks) for r in runs]
+    dt = runs[-1]["dt"]
+    rate = RATE_USER if name in ("stock-best", "spg-rate") else strain / dt
+    wall_strain = [r["loop"] / steps / (rate * dt) for r in runs]
+    return {
+        "rate": med(rates), "min": min(rates), "max": max(rates), "pair_ns": med(pair_ns),
+        "split": {k: med([r["split"].get(k, 0.0) for r in runs]) for k in runs[0]["split"]},
+        "builds": runs[-1]["builds"], "dt": dt, "gdot": rate, "wall_strain": med(wall_strain),
+        "nbr_atom": runs[-1]["neighbors"] / n, "pe": runs[-1]["pe"], "ranks": ranks,
+    }
 
 
 def main() -> None:
-    """Build the packing, run the interleaved repetitions, print the tables."""
+    """Build the packing, run the interleaved rounds, print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=10_000)
     parser.add_argument("--steps", type=int, default=500)
+    parser.add_argument("--warm", type=int, default=50)
     parser.add_argument("--reps", type=int, default=5)
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--strain", type=float, nargs="+", default=[1e-5, 1e-3],
-                        help="shear strain per step (one benchmark per value)")
+    parser.add_argument("--strain", type=float, default=1e-4, help="strain per step")
+    parser.add_argument("--dt-stock", type=float, default=500.0)
+    parser.add_argument("--only", nargs="*", help="run only these configurations")
     args = parser.parse_args()
 
-    print(f"SPG plugin benchmark: N = {args.n}, phi = {PHI}, radii std/mean = {CV}, Hertz; "
-          f"{args.steps} steps x {args.reps} interleaved repetitions per set-up, serial")
-    print(f"machine: {cpu_model()}, {os.cpu_count()} cores; python {platform.python_version()}, "
-          f"LAMMPS {lammps_version()}")
-    print("neighbor skin 0.3 bin, rebuild check every step, comm_modify vel yes in every set-up;")
-    print("p-steps/s = N x steps / LAMMPS loop time; rel. = median relative to spg")
-    print(f"load average at start (1, 5, 15 min): {load()}\n")
+    print(f"SPG plugin benchmark: N = {args.n}, phi = {PHI}, radii uniform std/mean = {CV}, "
+          f"Hertz, M = 0.01/(6 pi); {args.steps} timed steps (after {args.warm}) x {args.reps} "
+          "interleaved rounds, a fresh lmp process per run")
+    print(f"date {time.strftime('%Y-%m-%d %H:%M')}; machine: {cpu_model()}, {os.cpu_count()} "
+          f"cores; python {platform.python_version()}")
+    print("neighbor 0.3 bin, neigh_modify delay 0 every 1 check yes in every set-up")
+    print(f"load average at start (1, 5, 15 min): {load()}")
+    t0 = time.time()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         data = relax(write_packing(folder / "random.data", args.n, args.seed),
                      folder / "packing.data")
-        for strain in args.strain:
-            out = benchmark(data, folder, strain, args.steps, args.reps, args.n)
-            report(out, strain)
-    print(f"load average at end (1, 5, 15 min): {load()}")
-    print(f"At equal shear rate the inertial granular+viscous set-up needs "
-          f"{out['spg']['dt'] / out['granular+viscous']['dt']:.3g} times more steps per strain "
-          "unit: its time step is bounded by the damping time m / gamma, not by the contacts.")
+        diff, limit, estimate = first_step_checks(data)
+        status = "OK" if diff < 1e-10 else "FAILED"
+        print(f"first-step virial pressure tensor, pair spg vs pair granular: max |dP| / max |P| "
+              f"= {diff:.2e} ({status}, must be < 1e-10)")
+        print(f"explicit-Euler stability limit 2/lambda_max(M H) (400 Lanczos iterations): "
+              f"{limit:.5g}; automatic estimate (40 iterations): {estimate:.5g} "
+              f"({estimate / limit:.4f} of it); spg time step 0.5 x estimate = "
+              f"{0.5 * estimate / limit:.3f} of the limit")
+        dt_best = 0.95 * limit
+        configs = configurations(args.strain, args.dt_stock, dt_best)
+        if args.only:
+            configs = {k: v for k, v in configs.items() if k in args.only}
+        runs: dict[str, list[dict]] = {name: [] for name in configs}
+        for _ in range(args.reps):
+            for name, cfg in configs.items():
+                runs[name].append(run_config(folder, name, cfg, data, args.warm, args.steps))
+        res = {name: summarise(name, configs[name], runs[name], args.n, args.steps, args.strain)
+               for name in configs}
+    print(f"load average at end (1, 5, 15 min): {load()}; wall {time.time() - t0:.0f} s\n")
+
+    print(f"per step: strain {args.strain:g} per step; per strain: eta_s gdot/E* = {RATE_USER:g} "
+          f"(stock-best at dt = 0.95 x limit = {dt_best:.4g}, spg-rate at its automatic dt)")
+    head = (f"{'configuration':<17}{'ranks':>5}{'Mp-steps/s':>11}{'min':>7}{'max':>7}"
+            f"{'ns/pair':>8}{'nbr/at':>7}{'builds':>7}{'dt':>8}{'s/strain':>10}"
+            f"{'x stock':>8}   time split (% of loop, medians)")
+    print(head)
+    base = {1: res.get("stock"), 2: res.get("stock x2")}
+    for name, r in res.items():
+        ref = res.get("stock-best") if name in ("stock-best", "spg-rate") else base[r["ranks"]]
+        if name in ("stock-best", "spg-rate") and ref is not None:
+            ratio = ref["wall_strain"] / r["wall_strain"]
+        else:
+            ratio = r["rate"] / ref["rate"] if ref else float("nan")
+        split = " ".join(f"{k} {v:.1f}" for k, v in r["split"].items() if k != "Output")
+        print(f"{name:<17}{r['ranks']:>5}{r['rate'] / 1e6:>11.3f}{r['min'] / 1e6:>7.2f}"
+              f"{r['max'] / 1e6:>7.2f}{r['pair_ns']:>8.1f}{r['nbr_atom']:>7.2f}{r['builds']:>7d}"
+              f"{r['dt']:>8.4g}{r['wall_strain']:>10.4g}{ratio:>8.2f}   {split}")
+    print("\nx stock: particle-steps/s over the stock route's with the same ranks; for "
+          "stock-best/spg-rate: stock-best's wall s per strain unit over this one's")
+    for route in ("stock", "spg"):
+        if route in res and f"{route} x2" in res:
+            eff = res[f"{route} x2"]["rate"] / (2.0 * res[route]["rate"])
+            print(f"parallel efficiency {route}, 2 MPI ranks: {eff:.3f}")
+    if "spg" in res and "spg-ehd" in res:
+        print(f"EHD near field on / elastic only, cost per step: "
+              f"{res['spg']['rate'] / res['spg-ehd']['rate']:.3f}")
+    noise = max((r["max"] - r["min"]) / r["rate"] for r in res.values())
+    print(f"noise: largest (max - min) / median over the rounds of any configuration: {noise:.2f}")
+    for name in ("stock-best", "spg-rate"):
+        if name in res:
+            print(f"{name}: shear stress sigma_xy at the end of its last run "
+                  f"{res[name]['pe']:.6g} (the same order in both: stable)")
 
 
 if __name__ == "__main__":

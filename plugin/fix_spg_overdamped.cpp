@@ -18,6 +18,17 @@
    would put the atoms one step of strain ahead of the box in which the
    forces see them: images across y would then be off by gdot dt Ly along
    x, wrongly compressing or separating every contact across that boundary.
+
+   Neighbor lists under shear: LAMMPS's distance check sees the affine
+   displacement (up to gdot dt Ly per step near the y edges) and shrinks
+   its trigger by the motion of the box corners, so it rebuilds every few
+   steps at large strains per step although neighbours hardly move
+   relative to each other. With 'neigh affine' (the default under shear)
+   this fix takes that decision instead (see post_integrate()): a pair
+   further apart than its cutoff + skin at the last build, d0, is now
+   A d0 + (n_i - n_j), with A = H H0^-1 the affine map of the box since
+   then and n the non-affine displacements H (lamda - lamda0), so it can
+   come within its cutoff only if 2 max|n| + |A - I| cutneighmax >= skin.
 ------------------------------------------------------------------------- */
 
 #include "fix_spg_overdamped.h"
@@ -29,7 +40,9 @@
 #include "error.h"
 #include "force.h"
 #include "group.h"
+#include "memory.h"
 #include "modify.h"
+#include "neighbor.h"
 #include "output.h"
 #include "update.h"
 
@@ -41,13 +54,21 @@ using namespace FixConst;
 /* ----------------------------------------------------------------------
    fix ID group spg/overdamped [shear yes|no] [fphi f] [eta eta_s]
                                [radius R] [safety s]
+                               [bound lanczos|gershgorin] [iterations n]
+                               [neigh affine|lammps]
 ------------------------------------------------------------------------- */
+
+enum { BOUND_LANCZOS = 0, BOUND_GERSHGORIN = 1 };
 
 FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), shear(0), fphi(0.01), eta(1.0), radius(-1.0), safety(0.5),
-    mobility(0.0), dt(0.0), first_run(1)
+    bound(BOUND_LANCZOS), lanczos_iter(40), mobility(0.0), dt(0.0), first_run(1),
+    affine_check(1), affine_active(0), saved_build_once(0), lamda_hold(nullptr), nhold(0),
+    maxhold(0), hold_step(-1)
 {
   time_integrate = 1;
+  force_reneighbor = 1;    // the affine rebuild check triggers builds through next_reneighbor
+  next_reneighbor = -1;
   scalar_flag = 1;    // f_ID: the time step allowed by the stiffness bound
   global_freq = 1;
   extscalar = 0;
@@ -72,20 +93,45 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
       safety = utils::numeric(FLERR, val, false, lmp);
       if (safety <= 0.0 || safety > 1.0)
         error->all(FLERR, "Fix spg/overdamped: safety must be in (0, 1], got {}", safety);
+    } else if (key == "bound") {
+      const std::string b = val;
+      if (b == "lanczos") bound = BOUND_LANCZOS;
+      else if (b == "gershgorin") bound = BOUND_GERSHGORIN;
+      else
+        error->all(FLERR, "Fix spg/overdamped: bound must be lanczos or gershgorin, got '{}'", b);
+    } else if (key == "iterations") {
+      lanczos_iter = utils::inumeric(FLERR, val, false, lmp);
+      if (lanczos_iter < 2)
+        error->all(FLERR, "Fix spg/overdamped: iterations must be >= 2, got {}", lanczos_iter);
+    } else if (key == "neigh") {
+      const std::string b = val;
+      if (b == "affine") affine_check = 1;
+      else if (b == "lammps") affine_check = 0;
+      else error->all(FLERR, "Fix spg/overdamped: neigh must be affine or lammps, got '{}'", b);
     } else {
       error->all(FLERR,
-                 "Fix spg/overdamped: unknown keyword '{}': expected shear, fphi, eta, radius or safety",
+                 "Fix spg/overdamped: unknown keyword '{}': expected shear, fphi, eta, radius, "
+                 "safety, bound, iterations or neigh",
                  key);
     }
     iarg += 2;
   }
+  for (int k = 0; k < 6; k++) h_hold[k] = 0.0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixSPGOverdamped::~FixSPGOverdamped()
+{
+  memory->destroy(lamda_hold);
 }
 
 /* ---------------------------------------------------------------------- */
 
 int FixSPGOverdamped::setmask()
 {
-  return INITIAL_INTEGRATE | PRE_EXCHANGE | POST_FORCE | END_OF_STEP;
+  return INITIAL_INTEGRATE | POST_INTEGRATE | PRE_EXCHANGE | POST_NEIGHBOR | POST_FORCE |
+      END_OF_STEP | POST_RUN;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -189,35 +235,161 @@ void FixSPGOverdamped::setup(int /*vflag*/)
   dt = update->dt;
   set_velocities();
   if (shear) hold_box();
+
+  // replace LAMMPS's distance check for this run, if it is on and the hold
+  // positions belong to the current lists (a 'run pre no' may skip the build)
+  affine_active = 0;
+  next_reneighbor = -1;
+  if (shear && affine_check && neighbor->dist_check && !neighbor->build_once &&
+      neighbor->every == 1 && neighbor->delay == 0 && hold_step == neighbor->lastcall &&
+      nhold == atom->nlocal) {
+    affine_active = 1;
+    saved_build_once = neighbor->build_once;
+    neighbor->build_once = 1;    // decide() now rebuilds only when a fix asks for it
+  }
+}
+
+/* ----------------------------------------------------------------------
+   fractional coordinates of the local atoms right after a build
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::setup_post_neighbor()
+{
+  store_hold();
+}
+
+void FixSPGOverdamped::post_neighbor()
+{
+  store_hold();
+}
+
+void FixSPGOverdamped::store_hold()
+{
+  if (!shear || !affine_check) return;
+  const int nlocal = atom->nlocal;
+  if (nlocal > maxhold) {
+    maxhold = atom->nmax;
+    memory->destroy(lamda_hold);
+    memory->create(lamda_hold, 3 * maxhold, "spg/overdamped:lamda_hold");
+  }
+  double **x = atom->x;
+  const double *h_inv = domain->h_inv;
+  const double *lo = domain->boxlo;
+  for (int i = 0; i < nlocal; i++) {
+    const double d0 = x[i][0] - lo[0], d1 = x[i][1] - lo[1], d2 = x[i][2] - lo[2];
+    lamda_hold[3 * i + 0] = h_inv[0] * d0 + h_inv[5] * d1 + h_inv[4] * d2;
+    lamda_hold[3 * i + 1] = h_inv[1] * d1 + h_inv[3] * d2;
+    lamda_hold[3 * i + 2] = h_inv[2] * d2;
+  }
+  for (int k = 0; k < 6; k++) h_hold[k] = domain->h[k];
+  nhold = nlocal;
+  hold_step = update->ntimestep;
+}
+
+/* ----------------------------------------------------------------------
+   rebuild decision of this step (runs just before Neighbor::decide()):
+   2 max|H (lamda - lamda_hold)| + |H H_hold^-1 - I|_F cutneighmax >= skin
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::post_integrate()
+{
+  if (!affine_active) return;
+  const double *h = domain->h;
+  const double *lo = domain->boxlo;
+  const double *h_inv = domain->h_inv;
+
+  // A - I with A = H H_hold^-1; both upper triangular (Voigt order xx yy zz yz xz xy)
+  const double *g = h_hold;
+  const double gi0 = 1.0 / g[0], gi1 = 1.0 / g[1], gi2 = 1.0 / g[2];
+  const double gi5 = -g[5] * gi0 * gi1;
+  const double gi3 = -g[3] * gi1 * gi2;
+  const double gi4 = (g[5] * g[3] - g[1] * g[4]) * gi0 * gi1 * gi2;
+  const double a00 = h[0] * gi0 - 1.0;
+  const double a01 = h[0] * gi5 + h[5] * gi1;
+  const double a02 = h[0] * gi4 + h[5] * gi3 + h[4] * gi2;
+  const double a11 = h[1] * gi1 - 1.0;
+  const double a12 = h[1] * gi3 + h[3] * gi2;
+  const double a22 = h[2] * gi2 - 1.0;
+  const double affine = std::sqrt(a00 * a00 + a01 * a01 + a02 * a02 + a11 * a11 + a12 * a12 +
+                                  a22 * a22);
+
+  double **x = atom->x;
+  const int nlocal = atom->nlocal;
+  double dmax2 = 0.0;
+  for (int i = 0; i < nlocal; i++) {
+    const double d0 = x[i][0] - lo[0], d1 = x[i][1] - lo[1], d2 = x[i][2] - lo[2];
+    const double l0 = h_inv[0] * d0 + h_inv[5] * d1 + h_inv[4] * d2 - lamda_hold[3 * i + 0];
+    const double l1 = h_inv[1] * d1 + h_inv[3] * d2 - lamda_hold[3 * i + 1];
+    const double l2 = h_inv[2] * d2 - lamda_hold[3 * i + 2];
+    const double n0 = h[0] * l0 + h[5] * l1 + h[4] * l2;
+    const double n1 = h[1] * l1 + h[3] * l2;
+    const double n2 = h[2] * l2;
+    const double d2sq = n0 * n0 + n1 * n1 + n2 * n2;
+    dmax2 = d2sq > dmax2 ? d2sq : dmax2;
+  }
+  const double local = 2.0 * std::sqrt(dmax2) + affine * neighbor->cutneighmax;
+  double need;
+  MPI_Allreduce(&local, &need, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (need >= neighbor->skin) next_reneighbor = update->ntimestep;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPGOverdamped::post_run()
+{
+  if (affine_active) neighbor->build_once = saved_build_once;
+  affine_active = 0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixSPGOverdamped::memory_usage()
+{
+  return 3.0 * maxhold * sizeof(double);
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixSPGOverdamped::initial_integrate(int /*vflag*/)
 {
-  set_velocities();
-
-  double **x = atom->x;
-  double **v = atom->v;
-  double **f = atom->f;
+  // u = v_stream(x) + M f, then x += dt M f (the non-affine part; the affine
+  // part follows the box in end_of_step()), in one pass over the atoms
+  double *const x = atom->x[0];
+  double *const v = atom->v[0];
+  const double *const f = atom->f[0];
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  if (shear) {
-    // non-affine part only; the affine part follows the box in end_of_step()
-    const double dtm = dt * mobility;
+  const double m = mobility;
+
+  if (!shear) {
     for (int i = 0; i < nlocal; i++)
-      if (mask[i] & groupbit) {
-        x[i][0] += dtm * f[i][0];
-        x[i][1] += dtm * f[i][1];
-        x[i][2] += dtm * f[i][2];
-      }
+      if (mask[i] & groupbit)
+        for (int k = 0; k < 3; k++) {
+          v[3 * i + k] = m * f[3 * i + k];
+          x[3 * i + k] += dt * v[3 * i + k];
+        }
     return;
   }
+
+  const double *h_rate = domain->h_rate;
+  const double *h_ratelo = domain->h_ratelo;
+  const double *h_inv = domain->h_inv;
+  const double *lo = domain->boxlo;
   for (int i = 0; i < nlocal; i++)
     if (mask[i] & groupbit) {
-      x[i][0] += dt * v[i][0];
-      x[i][1] += dt * v[i][1];
-      x[i][2] += dt * v[i][2];
+      double *xi = x + 3 * i, *vi = v + 3 * i;
+      const double *fi = f + 3 * i;
+      const double d0 = xi[0] - lo[0], d1 = xi[1] - lo[1], d2 = xi[2] - lo[2];
+      const double l0 = h_inv[0] * d0 + h_inv[5] * d1 + h_inv[4] * d2;
+      const double l1 = h_inv[1] * d1 + h_inv[3] * d2;
+      const double l2 = h_inv[2] * d2;
+      vi[0] = h_rate[0] * l0 + h_rate[5] * l1 + h_rate[4] * l2 + h_ratelo[0] + m * fi[0];
+      vi[1] = h_rate[1] * l1 + h_rate[3] * l2 + h_ratelo[1] + m * fi[1];
+      vi[2] = h_rate[2] * l2 + h_ratelo[2] + m * fi[2];
+      const double dtm = dt * m;
+      xi[0] += dtm * fi[0];
+      xi[1] += dtm * fi[1];
+      xi[2] += dtm * fi[2];
     }
 }
 
@@ -249,14 +421,24 @@ void FixSPGOverdamped::hold_box()
 void FixSPGOverdamped::end_of_step()
 {
   if (!shear) return;
-  double **x = atom->x;
+  // x -> boxlo + H (H_force^-1 (x - boxlo_force)), written out (upper triangular)
+  double *const x = atom->x[0];
   const int *mask = atom->mask;
   const int nall = atom->nlocal + atom->nghost;
-  double lamda[3];
+  const double *h = domain->h;
+  const double *lo = domain->boxlo;
+  const double *g = h_inv_force;
+  const double *lof = boxlo_force;
   for (int i = 0; i < nall; i++)
     if (mask[i] & groupbit) {
-      domain->x2lamda(x[i], lamda, boxlo_force, h_inv_force);
-      domain->lamda2x(lamda, x[i]);
+      double *xi = x + 3 * i;
+      const double d0 = xi[0] - lof[0], d1 = xi[1] - lof[1], d2 = xi[2] - lof[2];
+      const double l0 = g[0] * d0 + g[5] * d1 + g[4] * d2;
+      const double l1 = g[1] * d1 + g[3] * d2;
+      const double l2 = g[2] * d2;
+      xi[0] = h[0] * l0 + h[5] * l1 + h[4] * l2 + lo[0];
+      xi[1] = h[1] * l1 + h[3] * l2 + lo[1];
+      xi[2] = h[2] * l2 + lo[2];
     }
 }
 
@@ -322,17 +504,25 @@ void FixSPGOverdamped::reset_dt()
 }
 
 /* ----------------------------------------------------------------------
-   forward Euler on du/dt = -M H u is stable for dt < 2 / lambda_max(M H);
-   Gershgorin: lambda_max <= 2 max_i sum_j k_ij, so dt < 1 / (M max sum k)
+   forward Euler on du/dt = -M H u is stable for dt < 2 / lambda_max(M H).
+   bound lanczos:    lambda_max from Lanczos iterations on H (PairSPG::
+                     lambda_max_estimate(): top Ritz value + its residual,
+                     at most the Gershgorin bound), dt = safety 2 / (M lambda)
+   bound gershgorin: lambda_max <= 2 max_i sum_j k_ij, dt = safety / (M max sum k)
 ------------------------------------------------------------------------- */
 
 double FixSPGOverdamped::stable_dt()
 {
   auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
   if (!pair) return 0.0;
-  const double kmax = pair->max_stiffness_sum();
-  if (kmax <= 0.0) return 0.0;
-  return safety / (mobility * kmax);
+  if (bound == BOUND_GERSHGORIN) {
+    const double kmax = pair->max_stiffness_sum();
+    if (kmax <= 0.0) return 0.0;
+    return safety / (mobility * kmax);
+  }
+  const double lam = pair->lambda_max_estimate(lanczos_iter);
+  if (lam <= 0.0) return 0.0;
+  return safety * 2.0 / (mobility * lam);
 }
 
 double FixSPGOverdamped::compute_scalar()

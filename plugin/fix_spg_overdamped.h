@@ -12,17 +12,23 @@ namespace LAMMPS_NS {
 class FixSPGOverdamped : public Fix {
  public:
   FixSPGOverdamped(class LAMMPS *, int, char **);
+  ~FixSPGOverdamped() override;
 
   int setmask() override;
   void init() override;
   void setup_pre_exchange() override;
   void pre_exchange() override {}
   void setup(int) override;
+  void setup_post_neighbor() override;
   void initial_integrate(int) override;
+  void post_integrate() override;
+  void post_neighbor() override;
   void post_force(int) override;
   void end_of_step() override;
+  void post_run() override;
   void reset_dt() override;
   double compute_scalar() override;
+  double memory_usage() override;
 
   // time step (in time units) that the stiffness bound allows now
   double stable_dt();
@@ -33,13 +39,25 @@ class FixSPGOverdamped : public Fix {
   double eta;          // solvent viscosity
   double radius;       // radius in the Stokes drag (<= 0: the group's mean)
   double safety;       // fraction of the stability bound used as time step
+  int bound;           // BOUND_LANCZOS or BOUND_GERSHGORIN
+  int lanczos_iter;    // Lanczos iterations of the lambda_max estimate
   double mobility;     // M = fphi / (6 pi R eta)
   double dt;
   int first_run;       // 1 until the first run of this fix has been set up
   // box of the last force evaluation (shear only): the affine step maps positions from it
   double boxlo_force[3], h_inv_force[6];
 
+  // neighbor-list rebuild check that discounts the affine motion (shear only)
+  int affine_check;        // keyword: 1 to use it when LAMMPS's distance check is on
+  int affine_active;       // 1 while it replaces LAMMPS's check in this run
+  int saved_build_once;    // neighbor->build_once before the run
+  double *lamda_hold;      // fractional coordinates of the local atoms at the last build
+  int nhold, maxhold;
+  bigint hold_step;        // time step of that build
+  double h_hold[6];        // box shape matrix at that build
+
   void set_velocities();
+  void store_hold();
   void stream_velocity(const double *, double *);
   void hold_box();
   double mean_radius();

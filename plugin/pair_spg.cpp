@@ -18,8 +18,11 @@
 #include "neigh_list.h"
 #include "neighbor.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <vector>
 
 using namespace LAMMPS_NS;
 
@@ -32,7 +35,11 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   one_coeff = 1;
   writedata = 1;
   finitecutflag = 1;
-  comm_reverse = 1;    // stiffness sums of ghosts, for the time-step bound
+  // stiffness sums (1 value) and Lanczos vectors (3 values) of ghosts, for the
+  // time-step bound; the force loop itself needs no communication of its own
+  comm_forward = 3;
+  comm_reverse = 3;
+  comm_mode = 0;
 
   law = SPG::HERTZ;
   nexp = 1.5;
@@ -43,6 +50,8 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   maxrad = 0.0;
   stiff = nullptr;
   nmax_stiff = 0;
+  lz_v = lz_w = nullptr;
+  nmax_lz = 0;
 
   // extra quantities for compute pair: number of contacts, sum of overlaps
   nextra = 2;
@@ -56,6 +65,8 @@ PairSPG::~PairSPG()
 {
   delete[] pvector;
   memory->destroy(stiff);
+  memory->destroy(lz_v);
+  memory->destroy(lz_w);
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
@@ -98,10 +109,11 @@ void PairSPG::compute(int eflag, int vflag)
 
 template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
 {
-  double **x = atom->x;
-  double **v = atom->v;
-  double **f = atom->f;
-  double *radius = atom->radius;
+  // flat views of the per-atom arrays (LAMMPS stores them contiguously)
+  const double *const x = atom->x[0];
+  const double *const v = NEAR ? atom->v[0] : nullptr;
+  double *const f = atom->f[0];
+  const double *const radius = atom->radius;
   const int nlocal = atom->nlocal;
   const int newton = force->newton_pair;
   const double pref = 4.0 / 3.0 * estar;
@@ -116,9 +128,9 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
-    const double xtmp = x[i][0];
-    const double ytmp = x[i][1];
-    const double ztmp = x[i][2];
+    const double xtmp = x[3 * i + 0];
+    const double ytmp = x[3 * i + 1];
+    const double ztmp = x[3 * i + 2];
     const double radi = radius[i];
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
@@ -126,17 +138,21 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
-      const double delx = xtmp - x[j][0];
-      const double dely = ytmp - x[j][1];
-      const double delz = ztmp - x[j][2];
+      const double delx = xtmp - x[3 * j + 0];
+      const double dely = ytmp - x[3 * j + 1];
+      const double delz = ztmp - x[3 * j + 2];
       const double rsq = delx * delx + dely * dely + delz * delz;
-      const double radsum = radi + radius[j];
+      const double radj = radius[j];
+      const double radsum = radi + radj;
       if (rsq >= radsum * radsum) continue;
 
+      // one division for 1/r, Rc = Ri Rj / (Ri + Rj) and 1/Rc
       const double r = std::sqrt(rsq);
-      const double rinv = 1.0 / r;
-      const double rc = radi * radius[j] / radsum;
-      const double eps = (radsum - r) / rc;
+      const double pij = radi * radj;
+      const double d = 1.0 / (r * radsum * pij);
+      const double rinv = radsum * pij * d;
+      const double rc = pij * pij * r * d;
+      const double eps = (radsum - r) * (radsum * radsum * r * d);
       const double ph = SPG::phi<LAW>(eps, n);
       const double fnormal = pref * rc * rc * ph;
       const double fpair = fnormal * rinv;
@@ -147,15 +163,16 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
       if (NEAR) {
         // tangential part of the relative velocity u_i - u_j
         const double nx = delx * rinv, ny = dely * rinv, nz = delz * rinv;
-        const double dvx = v[i][0] - v[j][0];
-        const double dvy = v[i][1] - v[j][1];
-        const double dvz = v[i][2] - v[j][2];
+        const double dvx = v[3 * i + 0] - v[3 * j + 0];
+        const double dvy = v[3 * i + 1] - v[3 * j + 1];
+        const double dvz = v[3 * i + 2] - v[3 * j + 2];
         const double vn = dvx * nx + dvy * ny + dvz * nz;
         const double tx = dvx - vn * nx, ty = dvy - vn * ny, tz = dvz - vn * nz;
-        const double vt = std::sqrt(tx * tx + ty * ty + tz * tz);
-        const double vrel = std::sqrt(dvx * dvx + dvy * dvy + dvz * dvz);
+        const double vt2 = tx * tx + ty * ty + tz * tz;
+        const double vrel2 = dvx * dvx + dvy * dvy + dvz * dvz;
         // no drag without sliding; a rounding-level u_par is no sliding (see SLIDE_FLOOR)
-        if (vt > SPG::SLIDE_FLOOR * vrel) {
+        if (vt2 > SPG::SLIDE_FLOOR * SPG::SLIDE_FLOOR * vrel2) {
+          const double vt = std::sqrt(vt2);
           double ftan = mu * fnormal;
           if (ehd) ftan += std::sqrt(etae * vt * rc * rc * rc * ph * std::sqrt(eps));
           const double scale = -ftan / vt;
@@ -169,9 +186,9 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
       fyi += fy;
       fzi += fz;
       if (newton || j < nlocal) {
-        f[j][0] -= fx;
-        f[j][1] -= fy;
-        f[j][2] -= fz;
+        f[3 * j + 0] -= fx;
+        f[3 * j + 1] -= fy;
+        f[3 * j + 2] -= fz;
       }
 
       if (EVFLAG) {
@@ -193,9 +210,9 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
         }
       }
     }
-    f[i][0] += fxi;
-    f[i][1] += fyi;
-    f[i][2] += fzi;
+    f[3 * i + 0] += fxi;
+    f[3 * i + 1] += fyi;
+    f[3 * i + 2] += fzi;
   }
 
   if (EVFLAG && eflag_global) {
@@ -258,7 +275,8 @@ template <int LAW> double PairSPG::stiffness_sum_law()
       if (newton || j < nlocal) stiff[j] += k;
     }
   }
-  if (newton) comm->reverse_comm(this);
+  comm_mode = 0;
+  if (newton) comm->reverse_comm(this, 1);
 
   double kmax = 0.0;
   for (int i = 0; i < nlocal; i++) kmax = stiff[i] > kmax ? stiff[i] : kmax;
@@ -267,17 +285,249 @@ template <int LAW> double PairSPG::stiffness_sum_law()
   return kmax_all;
 }
 
+/* ----------------------------------------------------------------------
+   w = H v over owned and ghost atoms, ghosts' v from their owners, ghosts'
+   contributions summed into their owners. Contact block
+   K = (df/dh) n n^T - (f/r) (I - n n^T): w_i += K (v_i - v_j), w_j -= K (v_i - v_j)
+------------------------------------------------------------------------- */
+
+void PairSPG::hessian_apply(const double *vin, double *wout)
+{
+  switch (law) {
+    case SPG::HERTZ: hessian_times<SPG::HERTZ>(vin, wout); break;
+    case SPG::CUBIC: hessian_times<SPG::CUBIC>(vin, wout); break;
+    case SPG::QUINTIC: hessian_times<SPG::QUINTIC>(vin, wout); break;
+    case SPG::POWER: hessian_times<SPG::POWER>(vin, wout); break;
+    default: hessian_times<SPG::PIECEWISE>(vin, wout); break;
+  }
+}
+
+template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
+{
+  comm_mode = 1;
+  comm->forward_comm(this, 3);    // vin is lz_v: ghosts get their owners' values
+
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  for (int i = 0; i < 3 * nall; i++) w[i] = 0.0;
+  const double *const x = atom->x[0];
+  const double *const radius = atom->radius;
+  const int newton = force->newton_pair;
+  const double pref = 4.0 / 3.0 * estar;
+
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double delx = x[3 * i + 0] - x[3 * j + 0];
+      const double dely = x[3 * i + 1] - x[3 * j + 1];
+      const double delz = x[3 * i + 2] - x[3 * j + 2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radius[i] + radius[j];
+      if (rsq >= radsum * radsum) continue;
+      const double r = std::sqrt(rsq);
+      const double rc = radius[i] * radius[j] / radsum;
+      const double eps = (radsum - r) / rc;
+      const double kn = pref * rc * SPG::dphi<LAW>(eps, nexp);
+      const double kt = pref * rc * rc * SPG::phi<LAW>(eps, nexp) / r;
+      const double nx = delx / r, ny = dely / r, nz = delz / r;
+      const double dx = vin[3 * i + 0] - vin[3 * j + 0];
+      const double dy = vin[3 * i + 1] - vin[3 * j + 1];
+      const double dz = vin[3 * i + 2] - vin[3 * j + 2];
+      const double c = (kn + kt) * (nx * dx + ny * dy + nz * dz);
+      const double kx = c * nx - kt * dx, ky = c * ny - kt * dy, kz = c * nz - kt * dz;
+      w[3 * i + 0] += kx;
+      w[3 * i + 1] += ky;
+      w[3 * i + 2] += kz;
+      if (newton || j < nlocal) {
+        w[3 * j + 0] -= kx;
+        w[3 * j + 1] -= ky;
+        w[3 * j + 2] -= kz;
+      }
+    }
+  }
+  if (newton) comm->reverse_comm(this, 3);
+}
+
+/* ----------------------------------------------------------------------
+   largest eigenvalue of the symmetric tridiagonal matrix (alpha, beta) by
+   Sturm bisection, and the last component of its unit eigenvector by
+   inverse iteration (T - sigma I with sigma just above it is definite)
+------------------------------------------------------------------------- */
+
+static double tridiag_top(const std::vector<double> &a, const std::vector<double> &b,
+                          double &slast)
+{
+  const int m = a.size();
+  double lo = a[0], hi = a[0];
+  for (int i = 0; i < m; i++) {
+    const double off = (i > 0 ? std::fabs(b[i - 1]) : 0.0) + (i < m - 1 ? std::fabs(b[i]) : 0.0);
+    lo = std::min(lo, a[i] - off);
+    hi = std::max(hi, a[i] + off);
+  }
+  const double scale = std::max(std::fabs(lo), std::fabs(hi));
+  auto below = [&](double xs) {    // number of eigenvalues < xs
+    int count = 0;
+    double d = 1.0;
+    for (int i = 0; i < m; i++) {
+      d = a[i] - xs - (i > 0 ? b[i - 1] * b[i - 1] / d : 0.0);
+      if (d == 0.0) d = -1e-300;
+      if (d < 0.0) count++;
+    }
+    return count;
+  };
+  double l = lo, h = hi;
+  for (int it = 0; it < 200 && h - l > 1e-15 * scale; it++) {
+    const double mid = 0.5 * (l + h);
+    if (below(mid) == m) h = mid;
+    else l = mid;
+  }
+  const double theta = h;
+
+  // inverse iteration with (T - sigma I), negative definite: Thomas algorithm
+  const double sigma = theta + 1e-10 * scale;
+  std::vector<double> y(m, 1.0), c(m), dd(m);
+  for (int sweep = 0; sweep < 3; sweep++) {
+    // forward elimination
+    dd[0] = a[0] - sigma;
+    c[0] = y[0];
+    for (int i = 1; i < m; i++) {
+      const double l1 = b[i - 1] / dd[i - 1];
+      dd[i] = a[i] - sigma - l1 * b[i - 1];
+      c[i] = y[i] - l1 * c[i - 1];
+    }
+    y[m - 1] = c[m - 1] / dd[m - 1];
+    for (int i = m - 2; i >= 0; i--) y[i] = (c[i] - b[i] * y[i + 1]) / dd[i];
+    double norm = 0.0;
+    for (int i = 0; i < m; i++) norm += y[i] * y[i];
+    norm = std::sqrt(norm);
+    for (int i = 0; i < m; i++) y[i] /= norm;
+  }
+  slast = std::fabs(y[m - 1]);
+  return theta;
+}
+
+/* ----------------------------------------------------------------------
+   Lanczos on the elastic Hessian from a start vector set by the atom IDs
+   (the same on any number of processors). The top Ritz value theta never
+   exceeds lambda_max; its residual |H y - theta y| = beta_m |s_m| bounds
+   the distance to an eigenvalue, so theta + residual is an upper estimate
+   of lambda_max once theta has converged to it (the residual is what keeps
+   the estimate conservative while it has not). Capped by Gershgorin.
+------------------------------------------------------------------------- */
+
+double PairSPG::lambda_max_estimate(int niter)
+{
+  const double lam_gersh = 2.0 * max_stiffness_sum();
+  if (lam_gersh <= 0.0) return 0.0;
+
+  const int nlocal = atom->nlocal;
+  if (atom->nmax > nmax_lz) {
+    memory->destroy(lz_v);
+    memory->destroy(lz_w);
+    nmax_lz = atom->nmax;
+    memory->create(lz_v, 3 * nmax_lz, "pair:lz_v");
+    memory->create(lz_w, 3 * nmax_lz, "pair:lz_w");
+  }
+  std::vector<double> prev(3 * nlocal, 0.0);
+
+  auto dot = [&](const double *p, const double *q) {
+    double sum = 0.0;
+    for (int i = 0; i < 3 * nlocal; i++) sum += p[i] * q[i];
+    double all;
+    MPI_Allreduce(&sum, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+    return all;
+  };
+
+  // start vector: a hash of (atom ID, component), uniform in [-1, 1)
+  const tagint *tag = atom->tag;
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < 3; k++) {
+      uint64_t z = (uint64_t) (3 * (int64_t) tag[i] + k) + 0x9e3779b97f4a7c15ULL;
+      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+      z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+      z ^= z >> 31;
+      lz_v[3 * i + k] = 2.0 * ((double) (z >> 11) * 0x1.0p-53) - 1.0;
+    }
+  double norm = std::sqrt(dot(lz_v, lz_v));
+  for (int i = 0; i < 3 * nlocal; i++) lz_v[i] /= norm;
+
+  std::vector<double> alpha, beta;
+  double beta_prev = 0.0;
+  for (int it = 0; it < niter; it++) {
+    hessian_apply(lz_v, lz_w);
+    const double a = dot(lz_w, lz_v);
+    for (int i = 0; i < 3 * nlocal; i++) lz_w[i] -= a * lz_v[i] + beta_prev * prev[i];
+    const double b = std::sqrt(dot(lz_w, lz_w));
+    alpha.push_back(a);
+    beta.push_back(b);
+    if (!(b > 1e-14 * std::fabs(a))) break;    // invariant subspace: theta is exact
+    for (int i = 0; i < 3 * nlocal; i++) {
+      prev[i] = lz_v[i];
+      lz_v[i] = lz_w[i] / b;
+    }
+    beta_prev = b;
+  }
+
+  double slast = 0.0;
+  const double theta = tridiag_top(alpha, beta, slast);
+  const double lam = theta + beta.back() * slast;
+  return lam < lam_gersh ? lam : lam_gersh;
+}
+
 /* ---------------------------------------------------------------------- */
+
+int PairSPG::pack_forward_comm(int n, int *list, double *buf, int /*pbc_flag*/, int * /*pbc*/)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++) {
+    const int j = list[i];
+    buf[m++] = lz_v[3 * j + 0];
+    buf[m++] = lz_v[3 * j + 1];
+    buf[m++] = lz_v[3 * j + 2];
+  }
+  return m;
+}
+
+void PairSPG::unpack_forward_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    lz_v[3 * i + 0] = buf[m++];
+    lz_v[3 * i + 1] = buf[m++];
+    lz_v[3 * i + 2] = buf[m++];
+  }
+}
 
 int PairSPG::pack_reverse_comm(int n, int first, double *buf)
 {
-  for (int i = 0; i < n; i++) buf[i] = stiff[first + i];
-  return n;
+  if (comm_mode == 0) {
+    for (int i = 0; i < n; i++) buf[i] = stiff[first + i];
+    return n;
+  }
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    buf[m++] = lz_w[3 * i + 0];
+    buf[m++] = lz_w[3 * i + 1];
+    buf[m++] = lz_w[3 * i + 2];
+  }
+  return m;
 }
 
 void PairSPG::unpack_reverse_comm(int n, int *list, double *buf)
 {
-  for (int i = 0; i < n; i++) stiff[list[i]] += buf[i];
+  if (comm_mode == 0) {
+    for (int i = 0; i < n; i++) stiff[list[i]] += buf[i];
+    return;
+  }
+  int m = 0;
+  for (int i = 0; i < n; i++) {
+    const int j = list[i];
+    lz_w[3 * j + 0] += buf[m++];
+    lz_w[3 * j + 1] += buf[m++];
+    lz_w[3 * j + 2] += buf[m++];
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -504,5 +754,5 @@ void PairSPG::write_data_all(FILE *fp)
 
 double PairSPG::memory_usage()
 {
-  return Pair::memory_usage() + (double) nmax_stiff * sizeof(double);
+  return Pair::memory_usage() + (double) (nmax_stiff + 6 * nmax_lz) * sizeof(double);
 }

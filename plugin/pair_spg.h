@@ -29,6 +29,8 @@ class PairSPG : public Pair {
   void write_data(FILE *) override;
   void write_data_all(FILE *) override;
 
+  int pack_forward_comm(int, int *, double *, int, int *) override;
+  void unpack_forward_comm(int, int, double *) override;
   int pack_reverse_comm(int, int, double *) override;
   void unpack_reverse_comm(int, int *, double *) override;
   double memory_usage() override;
@@ -36,6 +38,11 @@ class PairSPG : public Pair {
   // max over atoms of the summed contact stiffness (force/length) of each
   // atom; bounds the largest eigenvalue of the Hessian (Gershgorin)
   double max_stiffness_sum();
+
+  // estimate of the largest eigenvalue of the elastic Hessian (force/length):
+  // Lanczos with niter iterations, top Ritz value plus its residual norm,
+  // capped by the Gershgorin bound
+  double lambda_max_estimate(int niter);
 
  protected:
   int law;            // SPG::Law
@@ -47,9 +54,14 @@ class PairSPG : public Pair {
   double maxrad;      // largest radius, sets the neighbor cutoff
   double *stiff;      // per-atom stiffness sums (owned + ghost)
   int nmax_stiff;
+  double *lz_v, *lz_w;    // Lanczos vectors (owned + ghost, 3 per atom)
+  int nmax_lz;
+  int comm_mode;          // what the pack/unpack functions move: COMM_STIFF or COMM_VEC
 
   template <int LAW, int NEAR, int EVFLAG> void eval();
   template <int LAW> double stiffness_sum_law();
+  template <int LAW> void hessian_times(const double *, double *);
+  void hessian_apply(const double *, double *);
   void allocate();
 };
 

@@ -1,8 +1,12 @@
 """The automatic time step of fix spg/overdamped and the stability of explicit Euler at it.
 
-f_ID = safety / (M max_a sum_b k_ab) with k_ab = max(df/dh, f/r), the norm of the contact's
-Hessian block. By Gershgorin, 2 max_a sum_b k_ab bounds the largest eigenvalue of the
-Hessian, so forward Euler on dx/dt = -M grad U is stable for safety <= 1.
+Forward Euler on dx/dt = -M grad U is stable for dt < 2 / (M lambda_max), lambda_max the
+largest eigenvalue of the Hessian. `bound lanczos` (the default) estimates lambda_max by
+Lanczos iterations (top Ritz value plus its residual, at most the Gershgorin bound):
+f_ID = safety 2 / (M lambda_est). `bound gershgorin`: f_ID = safety / (M max_a sum_b k_ab)
+with k_ab = max(df/dh, f/r), the norm of the contact's Hessian block; by Gershgorin,
+2 max_a sum_b k_ab bounds lambda_max, so that bound is stable for safety <= 1 but about 4x
+below the limit in jammed packings.
 """
 
 from __future__ import annotations
@@ -50,14 +54,14 @@ def hessian(c: Contacts, law: Law, n: int) -> NDArray:
      (Law("power", 2.5), "radius 1.3 safety 1.0")],
     ids=["hertz", "quintic", "piecewise", "generic"],
 )
-def test_auto_time_step_equals_bound(packing, law: Law, options: str) -> None:
-    """f_ID and the time step chosen when none is set equal safety / (M max sum k)."""
+def test_auto_time_step_equals_gershgorin_bound(packing, law: Law, options: str) -> None:
+    """With bound gershgorin, f_ID and the automatic time step equal safety / (M max sum k)."""
     pack = packing(250, tilts=(0.2, 0.1, -0.15), maxiter=60)
     words = dict(zip(options.split()[::2], map(float, options.split()[1::2]), strict=True))
     lmp = open_lammps()
     try:
         start(lmp, pack.datafile, law.pair_style)
-        lmp.command(f"fix flow all spg/overdamped {options}")
+        lmp.command(f"fix flow all spg/overdamped bound gershgorin {options}")
         evaluate(lmp)
         s = state(lmp)
         scalar = lmp.extract_fix("flow", 0, 0)
@@ -70,6 +74,43 @@ def test_auto_time_step_equals_bound(packing, law: Law, options: str) -> None:
     expected = words.get("safety", 0.5) / (m * stiffness_sums(c, law, pack.n).max())
     assert scalar == pytest.approx(expected, rel=1e-12)
     assert dt == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("law", "options", "newton"),
+    [(HERTZ, "", True), (Law("power", 5.0), "safety 0.3", True),
+     (Law("piecewise"), "fphi 0.02 eta 2.0", False), (Law("power", 2.5), "radius 1.3", True),
+     (Law("power", 3.0), "safety 1.0", False)],
+    ids=["hertz", "quintic", "piecewise-newton-off", "generic", "cubic-newton-off"],
+)
+def test_lanczos_time_step_is_just_below_the_exact_limit(packing, law: Law, options: str,
+                                                        newton: bool) -> None:
+    """bound lanczos: f_ID = safety 2 / (M lambda_est), lambda_max <= lambda_est <= 1.05 lambda_max.
+
+    lambda_max from numpy's eigvalsh of the Hessian of a tilted packing (images across all
+    three tilted boundaries); also the automatic time step with no timestep command.
+    """
+    pack = packing(250, tilts=(0.2, 0.1, -0.15), maxiter=60)
+    words = dict(zip(options.split()[::2], map(float, options.split()[1::2]), strict=True))
+    lmp = open_lammps()
+    try:
+        start(lmp, pack.datafile, law.pair_style, newton=newton)
+        lmp.command(f"fix flow all spg/overdamped {options}")
+        evaluate(lmp)
+        s = state(lmp)
+        scalar = lmp.extract_fix("flow", 0, 0)
+        dt = lmp.extract_global("dt")
+    finally:
+        lmp.close()
+    m = mobility(words.get("radius", s.radius.mean()), words.get("eta", 1.0),
+                 words.get("fphi", 0.01))
+    c = find_contacts(s.x, s.radius, s.box)
+    lam = np.linalg.eigvalsh(hessian(c, law, pack.n))[-1]
+    safety = words.get("safety", 0.5)
+    lam_est = safety * 2.0 / (m * scalar)
+    assert lam <= lam_est * (1.0 + 1e-10)
+    assert lam_est <= 1.05 * lam
+    assert dt == pytest.approx(scalar, rel=1e-12)
 
 
 def test_auto_time_step_under_shear_keeps_the_rate(packing) -> None:
@@ -93,17 +134,19 @@ def test_auto_time_step_under_shear_keeps_the_rate(packing) -> None:
     assert box.tilts[0] == pytest.approx(gdot * box.lengths[1] * steps * dt, rel=1e-12)
 
 
-def test_euler_is_stable_at_the_bound_and_not_far_beyond(packing, rng) -> None:
+@pytest.mark.parametrize(("bound", "lowest"), [("lanczos", 0.95), ("gershgorin", 0.25)])
+def test_euler_is_stable_at_the_bound_and_not_far_beyond(packing, rng, bound: str,
+                                                         lowest: float) -> None:
     """At safety 1 relaxation is monotone; above 2 / (M lambda_max) it goes unstable.
 
     The bound must be a true one (below the exact limit 2 / (M lambda_max) from the Hessian)
-    and not too conservative (within a factor 4 of it).
+    and not too conservative (within 5% of it for Lanczos, a factor 4 for Gershgorin).
     """
     pack = packing(250, seed=5, maxiter=5000)
     lmp = open_lammps()
     try:
         start(lmp, pack.datafile)
-        lmp.command("fix flow all spg/overdamped safety 1.0")
+        lmp.command(f"fix flow all spg/overdamped safety 1.0 bound {bound}")
         evaluate(lmp)
         s = state(lmp)
         dt_auto = lmp.extract_fix("flow", 0, 0)
@@ -113,7 +156,7 @@ def test_euler_is_stable_at_the_bound_and_not_far_beyond(packing, rng) -> None:
     m = mobility(s.radius.mean())
     lam = np.linalg.eigvalsh(hessian(c, HERTZ, pack.n))[-1]
     dt_exact = 2.0 / (m * lam)
-    assert 0.25 * dt_exact < dt_auto <= dt_exact
+    assert lowest * dt_exact < dt_auto <= dt_exact
 
     x_kicked = s.x + rng.normal(scale=1e-3, size=s.x.shape)
     for dt, stable in ((dt_auto, True), (1.5 * dt_exact, False)):
@@ -137,7 +180,8 @@ def test_euler_is_stable_at_the_bound_and_not_far_beyond(packing, rng) -> None:
             assert energies[-1] > 2.0 * energies[0]
 
 
-def test_bound_after_sheared_steps_sees_the_current_configuration(packing) -> None:
+@pytest.mark.parametrize("bound", ["gershgorin", "lanczos"])
+def test_bound_after_sheared_steps_sees_the_current_configuration(packing, bound: str) -> None:
     """f_ID read between runs of a sheared system equals the bound of the state then.
 
     f_ID is evaluated on demand from owned and ghost atoms, so this also checks that ghost
@@ -147,11 +191,11 @@ def test_bound_after_sheared_steps_sees_the_current_configuration(packing) -> No
     lmp = open_lammps()
     try:
         start(lmp, pack.datafile)
-        lmp.commands_string("""
+        lmp.commands_string(f"""
             change_box all triclinic
             timestep 20.0
             fix shear all deform 1 xy erate 2e-3 remap v
-            fix flow all spg/overdamped shear yes
+            fix flow all spg/overdamped shear yes bound {bound}
             run 30
             """)
         s = state(lmp)
@@ -160,5 +204,10 @@ def test_bound_after_sheared_steps_sees_the_current_configuration(packing) -> No
         lmp.close()
     assert s.box.tilts[0] != 0.0
     c = find_contacts(s.x, s.radius, s.box)
-    expected = 0.5 / (mobility(s.radius.mean()) * stiffness_sums(c, HERTZ, pack.n).max())
-    assert scalar == pytest.approx(expected, rel=1e-10)
+    m = mobility(s.radius.mean())
+    if bound == "gershgorin":
+        expected = 0.5 / (m * stiffness_sums(c, HERTZ, pack.n).max())
+        assert scalar == pytest.approx(expected, rel=1e-10)
+    else:
+        exact = 0.5 * 2.0 / (m * np.linalg.eigvalsh(hessian(c, HERTZ, pack.n))[-1])
+        assert 0.95 * exact < scalar <= exact * (1.0 + 1e-10)
