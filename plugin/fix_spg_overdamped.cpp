@@ -64,7 +64,7 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), shear(0), fphi(0.01), eta(1.0), radius(-1.0), safety(0.5),
     bound(BOUND_LANCZOS), lanczos_iter(40), mobility(0.0), dt(0.0), first_run(1),
     affine_check(1), affine_active(0), saved_build_once(0), lamda_hold(nullptr), nhold(0),
-    maxhold(0), hold_step(-1)
+    maxhold(0), hold_step(-1), image_hold(nullptr), maximage(0), flip_step(-1)
 {
   time_integrate = 1;
   force_reneighbor = 1;    // the affine rebuild check triggers builds through next_reneighbor
@@ -124,6 +124,7 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
 FixSPGOverdamped::~FixSPGOverdamped()
 {
   memory->destroy(lamda_hold);
+  memory->destroy(image_hold);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -206,6 +207,35 @@ void FixSPGOverdamped::setup_pre_exchange()
       if (mask[i] & groupbit) stream_velocity(x[i], v[i]);
   }
   first_run = 0;
+}
+
+/* ----------------------------------------------------------------------
+   A flip of fix deform (its pre_exchange(), before this one) maps every
+   atom into the flipped box with Domain::remap(), which changes image flags
+   but, unlike Domain::pbc(), never the velocities of 'remap v'. An atom
+   that was outside the box in y or z (atoms are wrapped only when lists are
+   rebuilt) would keep the streaming velocity of its old image, off by
+   gdot Ly, and the near-field drag of the next step would see it. Correct
+   the velocity as pbc() would, by the change of the y and z image flags.
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::pre_exchange()
+{
+  if (!shear || flip_step != update->ntimestep) return;
+  flip_step = -1;
+  double **v = atom->v;
+  const imageint *image = atom->image;
+  const int *mask = atom->mask;
+  const double *h_rate = domain->h_rate;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const int dy = (int) ((image[i] >> IMGBITS) & IMGMASK) - (int) ((image_hold[i] >> IMGBITS) & IMGMASK);
+    const int dz = (int) (image[i] >> IMG2BITS) - (int) (image_hold[i] >> IMG2BITS);
+    if (dy == 0 && dz == 0) continue;
+    v[i][0] -= dy * h_rate[5] + dz * h_rate[4];
+    v[i][1] -= dy * h_rate[1] + dz * h_rate[3];
+    v[i][2] -= dz * h_rate[2];
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -345,7 +375,7 @@ void FixSPGOverdamped::post_run()
 
 double FixSPGOverdamped::memory_usage()
 {
-  return 3.0 * maxhold * sizeof(double);
+  return 3.0 * maxhold * sizeof(double) + (double) maximage * sizeof(imageint);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -440,6 +470,20 @@ void FixSPGOverdamped::end_of_step()
       xi[1] = h[1] * l1 + h[3] * l2 + lo[1];
       xi[2] = h[2] * l2 + lo[2];
     }
+
+  // a flip of fix deform next step: keep the image flags it will change (pre_exchange())
+  const bigint next = update->ntimestep + 1;
+  for (auto &ifix : modify->get_fix_by_style("^deform"))
+    if (ifix->force_reneighbor && ifix->next_reneighbor == next) flip_step = next;
+  if (flip_step == next) {
+    const int nlocal = atom->nlocal;
+    if (nlocal > maximage) {
+      maximage = atom->nmax;
+      memory->destroy(image_hold);
+      memory->create(image_hold, maximage, "spg/overdamped:image_hold");
+    }
+    for (int i = 0; i < nlocal; i++) image_hold[i] = atom->image[i];
+  }
 }
 
 /* ----------------------------------------------------------------------

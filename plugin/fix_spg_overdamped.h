@@ -17,7 +17,7 @@ class FixSPGOverdamped : public Fix {
   int setmask() override;
   void init() override;
   void setup_pre_exchange() override;
-  void pre_exchange() override {}
+  void pre_exchange() override;
   void setup(int) override;
   void setup_post_neighbor() override;
   void initial_integrate(int) override;
@@ -55,6 +55,11 @@ class FixSPGOverdamped : public Fix {
   int nhold, maxhold;
   bigint hold_step;        // time step of that build
   double h_hold[6];        // box shape matrix at that build
+
+  // y and z image flags before a flip of fix deform (see pre_exchange())
+  imageint *image_hold;
+  int maximage;
+  bigint flip_step;
 
   void set_velocities();
   void store_hold();
