@@ -248,6 +248,7 @@ def summarise(name: str, cfg: dict, runs: list[dict], n: int, steps: int, strain
     wall_strain = [r["loop"] / steps / (rate * dt) for r in runs]
     return {
         "rate": med(rates), "min": min(rates), "max": max(rates), "pair_ns": med(pair_ns),
+        "pair_ns_best": min(pair_ns),
         "split": {k: med([r["split"].get(k, 0.0) for r in runs]) for k in runs[0]["split"]},
         "builds": runs[-1]["builds"], "dt": dt, "gdot": rate, "wall_strain": med(wall_strain),
         "nbr_atom": runs[-1]["neighbors"] / n, "pe": runs[-1]["pe"], "ranks": ranks,
@@ -321,7 +322,12 @@ def main() -> None:
     for route in ("stock", "spg"):
         if route in res and f"{route} x2" in res:
             eff = res[f"{route} x2"]["rate"] / (2.0 * res[route]["rate"])
-            print(f"parallel efficiency {route}, 2 MPI ranks: {eff:.3f}")
+            best = res[f"{route} x2"]["max"] / (2.0 * res[route]["max"])
+            print(f"parallel efficiency {route}, 2 MPI ranks: {eff:.3f} from the medians, "
+                  f"{best:.3f} from the best rounds")
+    if "spg" in res:
+        print(f"spg pair loop: {res['spg']['pair_ns']:.1f} ns per half-list pair (median), "
+              f"{res['spg']['pair_ns_best']:.1f} (best round)")
     if "spg" in res and "spg-ehd" in res:
         print(f"EHD near field on / elastic only, cost per step: "
               f"{res['spg']['rate'] / res['spg-ehd']['rate']:.3f}")

@@ -226,7 +226,8 @@ void FixSPGOverdamped::pre_exchange()
   double **v = atom->v;
   const imageint *image = atom->image;
   const int *mask = atom->mask;
-  const double *h_rate = domain->h_rate;
+  double h_rate[6];
+  for (int k = 0; k < 6; k++) h_rate[k] = domain->h_rate[k];
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const int dy = (int) ((image[i] >> IMGBITS) & IMGMASK) - (int) ((image_hold[i] >> IMGBITS) & IMGMASK);
@@ -303,8 +304,10 @@ void FixSPGOverdamped::store_hold()
     memory->create(lamda_hold, 3 * maxhold, "spg/overdamped:lamda_hold");
   }
   double **x = atom->x;
-  const double *h_inv = domain->h_inv;
-  const double *lo = domain->boxlo;
+  double h_inv[6];
+  for (int k = 0; k < 6; k++) h_inv[k] = domain->h_inv[k];
+  double lo[3];
+  for (int k = 0; k < 3; k++) lo[k] = domain->boxlo[k];
   for (int i = 0; i < nlocal; i++) {
     const double d0 = x[i][0] - lo[0], d1 = x[i][1] - lo[1], d2 = x[i][2] - lo[2];
     lamda_hold[3 * i + 0] = h_inv[0] * d0 + h_inv[5] * d1 + h_inv[4] * d2;
@@ -324,9 +327,12 @@ void FixSPGOverdamped::store_hold()
 void FixSPGOverdamped::post_integrate()
 {
   if (!affine_active) return;
-  const double *h = domain->h;
-  const double *lo = domain->boxlo;
-  const double *h_inv = domain->h_inv;
+  double h[6];
+  for (int k = 0; k < 6; k++) h[k] = domain->h[k];
+  double lo[3];
+  for (int k = 0; k < 3; k++) lo[k] = domain->boxlo[k];
+  double h_inv[6];
+  for (int k = 0; k < 6; k++) h_inv[k] = domain->h_inv[k];
 
   // A - I with A = H H_hold^-1; both upper triangular (Voigt order xx yy zz yz xz xy)
   const double *g = h_hold;
@@ -390,23 +396,30 @@ void FixSPGOverdamped::initial_integrate(int /*vflag*/)
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
   const double m = mobility;
+  const double dtl = dt;
+  const double dtm = dt * mobility;
+  const int bit = groupbit;
 
   if (!shear) {
     for (int i = 0; i < nlocal; i++)
-      if (mask[i] & groupbit)
+      if (mask[i] & bit)
         for (int k = 0; k < 3; k++) {
           v[3 * i + k] = m * f[3 * i + k];
-          x[3 * i + k] += dt * v[3 * i + k];
+          x[3 * i + k] += dtl * v[3 * i + k];
         }
     return;
   }
 
-  const double *h_rate = domain->h_rate;
-  const double *h_ratelo = domain->h_ratelo;
-  const double *h_inv = domain->h_inv;
-  const double *lo = domain->boxlo;
+  double h_rate[6];
+  for (int k = 0; k < 6; k++) h_rate[k] = domain->h_rate[k];
+  double h_ratelo[3];
+  for (int k = 0; k < 3; k++) h_ratelo[k] = domain->h_ratelo[k];
+  double h_inv[6];
+  for (int k = 0; k < 6; k++) h_inv[k] = domain->h_inv[k];
+  double lo[3];
+  for (int k = 0; k < 3; k++) lo[k] = domain->boxlo[k];
   for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit) {
+    if (mask[i] & bit) {
       double *xi = x + 3 * i, *vi = v + 3 * i;
       const double *fi = f + 3 * i;
       const double d0 = xi[0] - lo[0], d1 = xi[1] - lo[1], d2 = xi[2] - lo[2];
@@ -416,7 +429,6 @@ void FixSPGOverdamped::initial_integrate(int /*vflag*/)
       vi[0] = h_rate[0] * l0 + h_rate[5] * l1 + h_rate[4] * l2 + h_ratelo[0] + m * fi[0];
       vi[1] = h_rate[1] * l1 + h_rate[3] * l2 + h_ratelo[1] + m * fi[1];
       vi[2] = h_rate[2] * l2 + h_ratelo[2] + m * fi[2];
-      const double dtm = dt * m;
       xi[0] += dtm * fi[0];
       xi[1] += dtm * fi[1];
       xi[2] += dtm * fi[2];
@@ -455,12 +467,17 @@ void FixSPGOverdamped::end_of_step()
   double *const x = atom->x[0];
   const int *mask = atom->mask;
   const int nall = atom->nlocal + atom->nghost;
-  const double *h = domain->h;
-  const double *lo = domain->boxlo;
-  const double *g = h_inv_force;
-  const double *lof = boxlo_force;
+  double h[6];
+  for (int k = 0; k < 6; k++) h[k] = domain->h[k];
+  double lo[3];
+  for (int k = 0; k < 3; k++) lo[k] = domain->boxlo[k];
+  double g[6];
+  for (int k = 0; k < 6; k++) g[k] = h_inv_force[k];
+  double lof[3];
+  for (int k = 0; k < 3; k++) lof[k] = boxlo_force[k];
+  const int bit = groupbit;
   for (int i = 0; i < nall; i++)
-    if (mask[i] & groupbit) {
+    if (mask[i] & bit) {
       double *xi = x + 3 * i;
       const double d0 = xi[0] - lof[0], d1 = xi[1] - lof[1], d2 = xi[2] - lof[2];
       const double l0 = g[0] * d0 + g[5] * d1 + g[4] * d2;
@@ -525,9 +542,12 @@ void FixSPGOverdamped::set_velocities()
 
 void FixSPGOverdamped::stream_velocity(const double *x, double *u)
 {
-  const double *h_rate = domain->h_rate;
-  const double *h_ratelo = domain->h_ratelo;
-  const double *h_inv = domain->h_inv;
+  double h_rate[6];
+  for (int k = 0; k < 6; k++) h_rate[k] = domain->h_rate[k];
+  double h_ratelo[3];
+  for (int k = 0; k < 3; k++) h_ratelo[k] = domain->h_ratelo[k];
+  double h_inv[6];
+  for (int k = 0; k < 6; k++) h_inv[k] = domain->h_inv[k];
   const double *boxlo = domain->boxlo;
   const double d0 = x[0] - boxlo[0];
   const double d1 = x[1] - boxlo[1];

@@ -146,10 +146,31 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
       const double radsum = radi + radj;
       if (rsq >= radsum * radsum) continue;
 
-      // one division for 1/r, Rc = Ri Rj / (Ri + Rj) and 1/Rc
+      // near field: tangential relative velocity t = u_par |del|^2 (no division yet)
+      double tx = 0.0, ty = 0.0, tz = 0.0, st = 1.0;
+      bool slide = false;
+      if (NEAR) {
+        const double dvx = v[3 * i + 0] - v[3 * j + 0];
+        const double dvy = v[3 * i + 1] - v[3 * j + 1];
+        const double dvz = v[3 * i + 2] - v[3 * j + 2];
+        const double dvdel = dvx * delx + dvy * dely + dvz * delz;
+        tx = dvx * rsq - dvdel * delx;
+        ty = dvy * rsq - dvdel * dely;
+        tz = dvz * rsq - dvdel * delz;
+        const double tsq = tx * tx + ty * ty + tz * tz;
+        const double vrel2 = dvx * dvx + dvy * dvy + dvz * dvz;
+        // no drag without sliding; a rounding-level u_par is no sliding (see SLIDE_FLOOR):
+        // |u_par| > SLIDE_FLOOR |u_ab|, with |u_par| = |t| / rsq
+        slide = tsq > SPG::SLIDE_FLOOR * SPG::SLIDE_FLOOR * vrel2 * rsq * rsq;
+        if (slide) st = std::sqrt(tsq);
+      }
+
+      // one division for 1/r, Rc = Ri Rj / (Ri + Rj), 1/Rc (and 1/|t| with near field)
       const double r = std::sqrt(rsq);
       const double pij = radi * radj;
-      const double d = 1.0 / (r * radsum * pij);
+      const double den = r * radsum * pij;
+      const double dd = 1.0 / (NEAR ? den * st : den);
+      const double d = NEAR ? dd * st : dd;    // 1 / (r (Ri + Rj) Ri Rj)
       const double rinv = radsum * pij * d;
       const double rc = pij * pij * r * d;
       const double eps = (radsum - r) * (radsum * radsum * r * d);
@@ -160,26 +181,14 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
       double fy = dely * fpair;
       double fz = delz * fpair;
 
-      if (NEAR) {
-        // tangential part of the relative velocity u_i - u_j
-        const double nx = delx * rinv, ny = dely * rinv, nz = delz * rinv;
-        const double dvx = v[3 * i + 0] - v[3 * j + 0];
-        const double dvy = v[3 * i + 1] - v[3 * j + 1];
-        const double dvz = v[3 * i + 2] - v[3 * j + 2];
-        const double vn = dvx * nx + dvy * ny + dvz * nz;
-        const double tx = dvx - vn * nx, ty = dvy - vn * ny, tz = dvz - vn * nz;
-        const double vt2 = tx * tx + ty * ty + tz * tz;
-        const double vrel2 = dvx * dvx + dvy * dvy + dvz * dvz;
-        // no drag without sliding; a rounding-level u_par is no sliding (see SLIDE_FLOOR)
-        if (vt2 > SPG::SLIDE_FLOOR * SPG::SLIDE_FLOOR * vrel2) {
-          const double vt = std::sqrt(vt2);
-          double ftan = mu * fnormal;
-          if (ehd) ftan += std::sqrt(etae * vt * rc * rc * rc * ph * std::sqrt(eps));
-          const double scale = -ftan / vt;
-          fx += scale * tx;
-          fy += scale * ty;
-          fz += scale * tz;
-        }
+      if (NEAR && slide) {
+        const double vt = st * rinv * rinv;    // |u_par|
+        double ftan = mu * fnormal;
+        if (ehd) ftan += SPG::ehd_root<LAW>(eps, ph) * std::sqrt(etae * vt * rc * rc * rc);
+        const double scale = -ftan * (den * dd);    // -ftan / |t|
+        fx += scale * tx;
+        fy += scale * ty;
+        fz += scale * tz;
       }
 
       fxi += fx;

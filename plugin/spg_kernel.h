@@ -92,6 +92,15 @@ template <int LAW> inline double dphi(double eps, double nexp)
   return 5.0 * PW_C3 * e2 * e2;
 }
 
+/// sqrt(C eps^((2n+1)/2)) = sqrt(phi sqrt(eps)), the overlap factor of the EHD drag; it is
+/// eps itself for n = 3/2 (so Hertz needs no square root for it).
+template <int LAW> inline double ehd_root(double eps, double ph)
+{
+  if (LAW == HERTZ) return eps;
+  if (LAW == PIECEWISE && eps <= PW_EPS1) return eps;
+  return std::sqrt(ph * std::sqrt(eps));
+}
+
 }    // namespace SPG
 
 #endif
