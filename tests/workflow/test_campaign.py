@@ -96,3 +96,13 @@ def test_steady_average_is_traceable_to_the_hdf5_file(campaign: Path):
     assert attrs["config"]["campaign"] == "tiny"
     assert attrs["versions"]["lammps"].startswith("2025.7.22")
     assert frame["strain"].iloc[-1] == pytest.approx(config["shear"]["strain_total"], rel=0.01)
+
+
+def test_report_has_every_figure_with_its_caption(campaign: Path):
+    report = campaign / "report.html"
+    result = snakemake("--configfile", str(TINY), "--report", str(report), cwd=campaign)
+    assert result.returncode == 0, result.stderr[-3000:]
+    html = report.read_text(errors="replace")
+    for name in FIGURES:
+        assert f"{name}.png" in html, name
+    assert "Herschel-Bulkley" in html and "master" in html

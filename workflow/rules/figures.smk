@@ -11,7 +11,7 @@ rule figure:
     output:
         png=report(
             f"{FIGURES}/{{figure}}.png",
-            caption="../report/{figure}.rst",
+            caption="../report/figure.rst",
             category="Figures",
         ),
         pdf=f"{FIGURES}/{{figure}}.pdf",
