@@ -44,6 +44,10 @@ check_config(config)
 _venv_lmp = Path(sys.executable).parent / "lmp"
 LMP = str(_venv_lmp) if _venv_lmp.exists() else (shutil.which("lmp") or "lmp")
 
+# ... and its folder, first on the PATH of the shear runs: a bare `mpirun` in a profile
+# is then the launcher of the MPI that LAMMPS was built with
+BIN = str(Path(sys.executable).parent)
+
 # inputs live in the repository, results in the working directory (--directory)
 INPUTS = str(Path(workflow.basedir) / "lammps_inputs")
 
@@ -62,6 +66,19 @@ def rates_for(law):
     """The rates of a law, highest first (with chain_rates each starts from the previous one)."""
     rates = SHEAR.get("law_rates", {}).get(law, SHEAR["rates"])
     return [fmt(r) for r in sorted(rates, reverse=True)]
+
+
+# on a cluster these run on the submitting host: they are short, and an aggregation
+# or a plot is not worth a place in the queue
+localrules:
+    all,
+    modulus,
+    timeseries,
+    aggregate_statics,
+    aggregate_flow,
+    fit_statics,
+    fit_flow,
+    figure,
 
 
 wildcard_constraints:
@@ -220,13 +237,44 @@ def statics_files(name):
     return files
 
 
-def shear_runtime(wildcards, attempt):
-    """Minutes: measured cost ~ 2.6e-5/x s per strain unit per 1000 particles (MODEL.md)."""
+# ---- resources of a shear run (the profiles set threads, MPI ranks and the launcher)
+
+# the stiffness time step in units of eta_s/G, low so that the estimate errs long
+# (N = 64, Hertz, phi = 0.85: G dt = 5.4 from the Gershgorin bound, 15 from Lanczos)
+G_DT_STIFF = 4.0
+# seconds per particle-step on one core: pair forces, plus neighbour-list rebuilds
+# that grow with the strain per step (bench/bench_plugin.out, N = 10,000: 1.1e-7 s at
+# 1e-5 strain per step, 7.9e-7 s at 1e-3)
+COST_PARTICLE_STEP = 1.1e-7
+COST_PARTICLE_STRAIN = 6.8e-4
+
+
+def shear_seconds(wildcards):
+    """Expected one-core seconds of a shear run: steps x N x cost per particle-step.
+
+    The strain per step is min(x G dt, strain_step_max), x = eta_s gdot / G (rates in
+    units of E* take G ~ 0.01 E*). This reproduces MODEL.md's costs: 0.6-0.8 s per
+    strain unit for N = 1000 at x >= 1e-3, 25 s at x = 1e-6.
+    """
     x = float(wildcards.rate) if RATE_UNITS == "G" else float(wildcards.rate) / 0.01
-    seconds = (
-        max(0.6, 2.6e-5 / x) * SHEAR["strain_total"] * config["n_particles"] / 1000
-    )
-    return int(10 + 3 * seconds / 60 * attempt)
+    per_step = min(x * G_DT_STIFF, SHEAR.get("strain_step_max", 1.0e-3))
+    steps = SHEAR["strain_total"] / per_step
+    cost = COST_PARTICLE_STEP + COST_PARTICLE_STRAIN * per_step
+    return steps * config["n_particles"] * cost
+
+
+def shear_runtime(wildcards, attempt):
+    """Minutes of the time limit: 3x the expected one-core cost plus 10, times the attempt.
+
+    A run that hits its limit is resubmitted (profile `retries`) with a longer one and
+    continues from its last checkpoint.
+    """
+    return int(10 + 3 * shear_seconds(wildcards) / 60 * attempt)
+
+
+def shear_mem_mb(wildcards, attempt):
+    """MB: LAMMPS takes ~5 kB per particle; the rest is Snakemake, mpirun and launchers."""
+    return (1000 + config["n_particles"] // 20) * attempt
 
 
 def timeseries_params(wildcards):

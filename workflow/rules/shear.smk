@@ -17,6 +17,10 @@ rule shear:
         "../envs/spg.yaml"
     resources:
         runtime=shear_runtime,
+        mem_mb=shear_mem_mb,
+        # MPI ranks and their launcher: the profiles set them (profiles/*/config.yaml)
+        tasks=1,
+        mpi="mpirun",
     params:
         law=law_params,
         nearfield=nearfield_params,
@@ -38,7 +42,9 @@ rule shear:
         ' && [ "$(cat {params.outdir}/signature 2>/dev/null)" = "$sig" ]; then resume=1;'
         " else rm -f {params.outdir}/restart.lmp {params.outdir}/samples.txt; fi; "
         'echo "$sig" > {params.outdir}/signature; '
-        f"{LMP} -in {INPUTS}/in.shear"
+        f'export PATH="{BIN}:$PATH"; '
+        'launch="{resources.mpi}"; [ -z "$launch" ] || launch="$launch -n {resources.tasks}"; '
+        f"$launch {LMP} -in {INPUTS}/in.shear"
         " -var data_in {input.start}"
         " -var law '{params.law}'"
         " -var nearfield '{params.nearfield}'"
@@ -54,9 +60,11 @@ rule shear:
         " -var resume $resume"
         " -log none"
         " > {log} 2>&1"
-        " || {{ echo 'shear run law={wildcards.law} nearfield={wildcards.nearfield}"
-        " phi={wildcards.phi} rate={wildcards.rate} seed={wildcards.seed} failed:'"
-        " $(grep -m1 ERROR {log} || tail -n1 {log}) >&2; exit 1; }}; "
+        " || {{ rc=$?; echo 'shear run law={wildcards.law} nearfield={wildcards.nearfield}"
+        " phi={wildcards.phi} rate={wildcards.rate} seed={wildcards.seed} failed'"
+        ' "(exit status $rc):"'
+        " $(grep -m1 ERROR {log} || echo 'no ERROR in the log (killed by a signal, a time"
+        " limit or out of memory?); its last line:' $(tail -n1 {log})) >&2; exit 1; }}; "
         "mv {params.outdir}/samples.txt {output.stress}; "
         "rm -f {params.outdir}/restart.lmp {params.outdir}/signature"
 

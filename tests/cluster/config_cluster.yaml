@@ -1,0 +1,37 @@
+# The campaign of the cluster tests: one law, one phi, one seed, two chained rates.
+# The low rate runs a few seconds (about 370,000 steps of N = 64), long enough to be
+# killed midway, with three checkpoints to resume from.
+campaign: cluster
+n_particles: 64
+polydispersity: 0.2
+radius_distribution: uniform
+seeds: [1]
+laws: [power1.5]
+phi: [0.85]
+packing:
+  growth_rate: 0.2
+  dphi: 0.03
+  ftol_rel: 1.0e-7
+statics:
+  ddelta: 1.0e-4
+  dgamma: 1.0e-4
+  nsteps: 2
+  rattler_contacts: 4
+shear:
+  rate_units: G
+  rates: [1.0e-1, 1.0e-6]
+  strain_total: 2
+  strain_steady: 1
+  strain_sample: 0.02
+  strain_restart: 0.5
+  dt_safety: 0.5
+  strain_step_max: 1.0e-3
+  fphi: 0.01
+  chain_rates: true
+nearfield:
+  law: power1.5
+  ehd_phi: []
+  mu: []
+  mu_phi: []
+ordering:
+  threshold: 0.5

@@ -1,0 +1,107 @@
+"""The campaign on a real SLURM cluster (localhost) through the profile profiles/slurm.
+
+Every compute job goes through sbatch and the shear runs start 2 MPI ranks with mpirun;
+the LAMMPS of the low-rate run is killed after its first checkpoint, as a time limit or
+a lost node would, and the profile's retries resubmit it, to continue from there. The
+tables must equal those of the local, uninterrupted, one-rank run.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from cluster_runner import (
+    CONFIG,
+    REPO,
+    kill_group,
+    lammps_pids,
+    log_of,
+    read_tables,
+    run_dir,
+    sigkill,
+    start_snakemake,
+    table_targets,
+    wait_for,
+)
+
+pytestmark = [pytest.mark.workflow, pytest.mark.slow]
+
+REMOTE_RULES = {"packing", "compress", "statics", "shear"}
+
+
+@pytest.fixture(scope="module")
+def slurm_run(slurm, reference, tmp_path_factory) -> tuple[Path, str]:
+    workdir = tmp_path_factory.mktemp("slurm")
+    log = workdir / "snakemake.out"
+    proc = start_snakemake(
+        *table_targets("cluster"),
+        "--workflow-profile", str(REPO / "profiles" / "slurm"),
+        "--configfile", str(CONFIG),
+        "--jobs", "2",
+        "--slurm-init-seconds-before-status-checks", "1",
+        # the node has 2 cores: 2 ranks per shear run (a top-level key given here
+        # replaces the profile's, so the other shear resources are repeated)
+        "--set-resources", "shear:tasks=2", "shear:nodes=1", "shear:mpi=mpirun",
+        cwd=workdir, log=log, env=slurm.env,
+    )
+    try:
+        low = run_dir(workdir, "cluster", "1e-06")
+        wait_for(
+            lambda: (low / "restart.lmp").exists() and lammps_pids(workdir),
+            timeout=400, what="the first checkpoint of the low-rate run under SLURM",
+        )
+        sigkill(lammps_pids(workdir))
+        deadline = time.monotonic() + 400
+        while proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.5)
+    finally:
+        if proc.poll() is None:
+            kill_group(proc)
+    output = log.read_text()
+    assert proc.returncode == 0, output[-6000:] + slurm.logs()
+    return workdir, output
+
+
+def submissions(output: str) -> dict[str, str]:
+    """SLURM job id -> rule, from Snakemake's 'submitted with SLURM jobid' lines."""
+    found = re.findall(r"submitted with SLURM jobid (\d+) \(log: \S*/rule_(\w+?)/", output)
+    return {jobid: rule for jobid, rule in found}
+
+
+def test_compute_jobs_went_through_sbatch(slurm, slurm_run):
+    _, output = slurm_run
+    jobs = submissions(output)
+    assert set(jobs.values()) == REMOTE_RULES, jobs  # aggregation and fits ran locally
+    # two shear runs and the resubmission of the killed one
+    assert sorted(jobs.values()).count("shear") == 3
+    known = slurm.jobs()
+    states = {jobid: known[jobid][0] for jobid in jobs}
+    assert sorted(states.values()) == ["COMPLETED"] * (len(jobs) - 1) + ["FAILED"], states
+    assert len({known[jobid][1] for jobid in jobs}) == 1  # one run of Snakemake
+
+
+def test_shear_runs_used_two_mpi_ranks(slurm_run):
+    workdir, _ = slurm_run
+    for rate in ("0.1", "1e-06"):
+        assert "with 2 MPI tasks" in log_of(run_dir(workdir, "cluster", rate)).read_text()
+
+
+def test_killed_run_was_resubmitted_and_resumed(slurm_run):
+    workdir, output = slurm_run
+    low = run_dir(workdir, "cluster", "1e-06")
+    log = log_of(low).read_text()
+    match = re.search(r"resumed from the checkpoint at step (\d+)", log)
+    assert match and int(match.group(1)) > 0, log[-3000:]
+    assert "failed" in output and not (low / "restart.lmp").exists()
+
+
+def test_tables_equal_those_of_the_local_run(slurm_run, reference):
+    workdir, _ = slurm_run
+    local, cluster = read_tables(reference, "cluster"), read_tables(workdir, "cluster")
+    for name, table in local.items():
+        # 2 ranks and a resume against 1 rank uninterrupted: the same within round-off
+        pd.testing.assert_frame_equal(cluster[name], table, check_exact=False, rtol=1e-8)
