@@ -2,7 +2,8 @@
 
 Usage (from the repository, with the plugin built)::
 
-    .venv/bin/python bench/bench_plugin.py [--n 10000] [--steps 500] [--reps 5] > bench/bench_plugin.out
+    .venv/bin/python bench/bench_plugin.py [--n 10000] [--steps 500] [--reps 5] \
+        > bench/bench_plugin.out
 
 One Hertz packing (N spheres, phi = 0.80, radii uniform with std/mean = 0.2, random positions
 relaxed by conjugate gradient) is built once. Then every configuration below runs once per
@@ -21,7 +22,7 @@ over the rounds are printed.
   the affine rebuild check of the fix saves;
 - ``stock-best`` and ``spg-rate``: both routes at eta_s gdot / E* = 2e-7, stock at its best
   stable time step (0.95 x the converged limit 2 / lambda_max(M H)), spg at its automatic one:
-  wall seconds per strain unit, what a user pays.
+  wall seconds per strain unit, what a user pays; ``spg-rate-0.8`` at 0.8 x the estimate.
 
 The per-step set-ups shear by the same strain per step (default 1e-4) and use the same
 neighbor settings (skin 0.3, bin, check every step). Printed per configuration: particle-steps
@@ -57,6 +58,7 @@ MOBILITY = 0.01 / (6.0 * np.pi)  # f_phi / (6 pi R eta_s), R = 1
 GAMMA = 1.0 / MOBILITY
 K_HERTZ = 4.0 / 3.0
 RATE_USER = 2e-7  # eta_s gdot / E* of the per-strain comparison
+PER_STRAIN = ("stock-best", "spg-rate", "spg-rate-0.8")
 BIN = Path(sys.executable).parent
 
 COMMON = """
@@ -77,7 +79,7 @@ pair_style spg power 1.5 {near}
 pair_coeff * *
 fix probe all spg/overdamped safety 1.0
 run 0 post no
-timestep $(0.5*f_probe)
+timestep $({frac}*f_probe)
 unfix probe
 fix shear all deform 1 xy erate {erate} remap v
 fix flow all spg/overdamped shear yes {opts}
@@ -100,18 +102,23 @@ print "BENCH dt $(dt:%.12g) sxy $(-c_pv[4]:%.10g)"
 def configurations(strain: float, dt_stock: float, dt_best: float) -> dict[str, dict]:
     """name -> (input set-up, ranks, strain per step or rate) of every benchmarked run."""
     per_step = f"$({strain!r}/dt)"
+
+    def spg(near: str = "", erate: str | float = per_step, opts: str = "", frac: float = 0.5):
+        return SPG.format(near=near, erate=erate, opts=opts, frac=frac)
+
+    def stock(dt: float, erate: str | float = per_step):
+        return STOCK.format(dt=dt, erate=erate)
+
     return {
-        "stock": dict(setup=STOCK.format(dt=dt_stock, erate=per_step), vel="yes", ranks=1),
-        "spg": dict(setup=SPG.format(near="", erate=per_step, opts=""), vel="no", ranks=1),
-        "spg-ehd": dict(setup=SPG.format(near="ehd yes", erate=per_step, opts=""), vel="yes",
-                        ranks=1),
-        "spg-lammps-check": dict(setup=SPG.format(near="", erate=per_step, opts="neigh lammps"),
-                                 vel="no", ranks=1),
-        "stock x2": dict(setup=STOCK.format(dt=dt_stock, erate=per_step), vel="yes", ranks=2),
-        "spg x2": dict(setup=SPG.format(near="", erate=per_step, opts=""), vel="no", ranks=2),
-        "stock-best": dict(setup=STOCK.format(dt=dt_best, erate=RATE_USER), vel="yes",
-                           ranks=1),
-        "spg-rate": dict(setup=SPG.format(near="", erate=RATE_USER, opts=""), vel="no", ranks=1),
+        "stock": dict(setup=stock(dt_stock), vel="yes", ranks=1),
+        "spg": dict(setup=spg(), vel="no", ranks=1),
+        "spg-ehd": dict(setup=spg(near="ehd yes"), vel="yes", ranks=1),
+        "spg-lammps-check": dict(setup=spg(opts="neigh lammps"), vel="no", ranks=1),
+        "stock x2": dict(setup=stock(dt_stock), vel="yes", ranks=2),
+        "spg x2": dict(setup=spg(), vel="no", ranks=2),
+        "stock-best": dict(setup=stock(dt_best, RATE_USER), vel="yes", ranks=1),
+        "spg-rate": dict(setup=spg(erate=RATE_USER), vel="no", ranks=1),
+        "spg-rate-0.8": dict(setup=spg(erate=RATE_USER, frac=0.8), vel="no", ranks=1),
     }
 
 
@@ -190,6 +197,7 @@ def parse_log(text: str) -> dict:
     """Loop time, time split, neighbor statistics and the BENCH line of the timed run."""
     last = text[text.rindex("Loop time of"):]
     out: dict = {"loop": float(re.search(r"Loop time of ([\d.eE+-]+)", last).group(1))}
+    out["cpu"] = float(re.search(r"^([\d.]+)% CPU use", last, re.MULTILINE).group(1)) / 100.0
     split, seconds = {}, {}
     for name in ("Pair", "Neigh", "Comm", "Modify", "Output", "Other"):
         m = re.search(rf"^{name}\s*\|(.*)$", last, re.MULTILINE)
@@ -240,15 +248,19 @@ def load() -> str:
 def summarise(name: str, cfg: dict, runs: list[dict], n: int, steps: int, strain: float) -> dict:
     """Medians over the rounds of one configuration."""
     rates = [n * steps / r["loop"] for r in runs]
+    # serial runs: the same per CPU second of the process (time slices taken by other
+    # processes removed); MPI ranks poll while they wait, so this means nothing there
+    cpu_rates = [n * steps / (r["loop"] * min(r["cpu"], 1.0)) for r in runs]
     med = statistics.median
     ranks = cfg["ranks"]
     pair_ns = [r["seconds"]["Pair"] * 1e9 / (steps * r["neighbors"] / ranks) for r in runs]
     dt = runs[-1]["dt"]
-    rate = RATE_USER if name in ("stock-best", "spg-rate") else strain / dt
+    rate = RATE_USER if name in PER_STRAIN else strain / dt
     wall_strain = [r["loop"] / steps / (rate * dt) for r in runs]
     return {
         "rate": med(rates), "min": min(rates), "max": max(rates), "pair_ns": med(pair_ns),
-        "pair_ns_best": min(pair_ns),
+        "pair_ns_best": min(pair_ns), "cpu_rate": med(cpu_rates),
+        "cpu_use": med([r["cpu"] for r in runs]),
         "split": {k: med([r["split"].get(k, 0.0) for r in runs]) for k in runs[0]["split"]},
         "builds": runs[-1]["builds"], "dt": dt, "gdot": rate, "wall_strain": med(wall_strain),
         "nbr_atom": runs[-1]["neighbors"] / n, "pe": runs[-1]["pe"], "ranks": ranks,
@@ -304,36 +316,49 @@ def main() -> None:
           f"(stock-best at dt = 0.95 x limit = {dt_best:.4g}, spg-rate at its automatic dt)")
     head = (f"{'configuration':<17}{'ranks':>5}{'Mp-steps/s':>11}{'min':>7}{'max':>7}"
             f"{'ns/pair':>8}{'nbr/at':>7}{'builds':>7}{'dt':>8}{'s/strain':>10}"
-            f"{'x stock':>8}   time split (% of loop, medians)")
+            f"{'x stock':>8}{'CPU%':>6}{'per CPU s':>10}   time split (% of loop, medians)")
     print(head)
     base = {1: res.get("stock"), 2: res.get("stock x2")}
     for name, r in res.items():
-        ref = res.get("stock-best") if name in ("stock-best", "spg-rate") else base[r["ranks"]]
-        if name in ("stock-best", "spg-rate") and ref is not None:
+        ref = res.get("stock-best") if name in PER_STRAIN else base[r["ranks"]]
+        if name in PER_STRAIN and ref is not None:
             ratio = ref["wall_strain"] / r["wall_strain"]
         else:
             ratio = r["rate"] / ref["rate"] if ref else float("nan")
         split = " ".join(f"{k} {v:.1f}" for k, v in r["split"].items() if k != "Output")
         print(f"{name:<17}{r['ranks']:>5}{r['rate'] / 1e6:>11.3f}{r['min'] / 1e6:>7.2f}"
               f"{r['max'] / 1e6:>7.2f}{r['pair_ns']:>8.1f}{r['nbr_atom']:>7.2f}{r['builds']:>7d}"
-              f"{r['dt']:>8.4g}{r['wall_strain']:>10.4g}{ratio:>8.2f}   {split}")
+              f"{r['dt']:>8.4g}{r['wall_strain']:>10.4g}{ratio:>8.2f}{100 * r['cpu_use']:>6.0f}"
+              f"{r['cpu_rate'] / 1e6:>10.3f}   {split}")
     print("\nx stock: particle-steps/s over the stock route's with the same ranks; for "
-          "stock-best/spg-rate: stock-best's wall s per strain unit over this one's")
+          "stock-best/spg-rate: stock-best's wall s per strain unit over this one's.\n"
+          "CPU%: LAMMPS's CPU use of the timed run (median); per CPU s: Mp-steps per CPU second "
+          "of the process (serial runs; time slices of other processes removed)")
+    for a, b in (("spg", "stock"), ("spg-rate", "stock-best"), ("spg-rate-0.8", "stock-best")):
+        if a in res and b in res:
+            ratio = res[a]["cpu_rate"] / res[b]["cpu_rate"]
+            if a in PER_STRAIN:
+                ratio *= res[a]["dt"] / res[b]["dt"]
+            print(f"{a} / {b} per CPU second: {ratio:.2f}"
+                  + (" (per strain unit)" if a in PER_STRAIN else " (per step)"))
     for route in ("stock", "spg"):
         if route in res and f"{route} x2" in res:
             eff = res[f"{route} x2"]["rate"] / (2.0 * res[route]["rate"])
             best = res[f"{route} x2"]["max"] / (2.0 * res[route]["max"])
             print(f"parallel efficiency {route}, 2 MPI ranks: {eff:.3f} from the medians, "
                   f"{best:.3f} from the best rounds")
-    if "spg" in res:
-        print(f"spg pair loop: {res['spg']['pair_ns']:.1f} ns per half-list pair (median), "
-              f"{res['spg']['pair_ns_best']:.1f} (best round)")
+    for name in ("spg", "stock"):
+        if name in res:
+            r = res[name]
+            print(f"{name} pair loop: {r['pair_ns']:.1f} ns per half-list pair (median), "
+                  f"{r['pair_ns_best']:.1f} (best round), {r['pair_ns'] * r['cpu_use']:.1f} "
+                  "(median x CPU use)")
     if "spg" in res and "spg-ehd" in res:
         print(f"EHD near field on / elastic only, cost per step: "
               f"{res['spg']['rate'] / res['spg-ehd']['rate']:.3f}")
     noise = max((r["max"] - r["min"]) / r["rate"] for r in res.values())
     print(f"noise: largest (max - min) / median over the rounds of any configuration: {noise:.2f}")
-    for name in ("stock-best", "spg-rate"):
+    for name in PER_STRAIN:
         if name in res:
             print(f"{name}: shear stress sigma_xy at the end of its last run "
                   f"{res[name]['pe']:.6g} (the same order in both: stable)")
