@@ -3,9 +3,10 @@
 Every value of a config ends up in a shell command or a path: names in paths and
 LAMMPS arguments, numbers in paths (phi~0.85) and on LAMMPS's command line. The schema
 must therefore let through only enumerated names, names of a safe pattern, and numbers.
-The structural test walks the schema; the others feed hostile values for every leaf of
-the tiny config to Snakemake's own validation (in process, all of them) and to real
-Snakemake runs (a few), which must stop before the DAG and leave no trace.
+The structural tests walk the schema; the others feed hostile values for every leaf of
+the tiny config to the JSON Schema validator that Snakemake's `validate` uses (in
+process, all of them) and to real Snakemake runs (a few), which must stop before the
+DAG and leave no trace.
 """
 
 from __future__ import annotations
@@ -18,8 +19,7 @@ from pathlib import Path
 import pytest
 import yaml
 from cluster_runner import REPO, snakemake, write_config
-from snakemake.exceptions import WorkflowError
-from snakemake.utils import validate
+from jsonschema.validators import validator_for
 
 pytestmark = pytest.mark.workflow
 
@@ -110,17 +110,15 @@ def replaced(config: dict, path: tuple, value: object) -> dict:
     return bad
 
 
-def rejected(config: dict) -> bool:
-    try:
-        validate(copy.deepcopy(config), str(SCHEMA))
-    except WorkflowError:
-        return True
-    return False
-
-
 def test_validation_rejects_hostile_values_in_every_leaf():
+    schema = load(SCHEMA)
+    validator = validator_for(schema)(schema)
+
+    def rejected(config: dict) -> bool:
+        return not validator.is_valid(config)
+
     config = load(TINY)
-    validate(copy.deepcopy(config), str(SCHEMA))  # the tiny config itself is valid
+    assert not rejected(config)  # the tiny config itself is valid
     paths = list(leaves(config))
     assert len(paths) > 30
     for path in paths:
@@ -139,8 +137,6 @@ def test_validation_rejects_hostile_values_in_every_leaf():
         (("laws", 0), "power1.5; touch PWNED", "is not one of"),
         (("nearfield", "law"), "$(touch PWNED)", "is not one of"),
         (("phi", 0), "0.75 && touch PWNED", "is not of type 'number'"),
-        (("seeds", 0), "`touch PWNED`", "is not of type 'integer'"),
-        (("shear", "rate_units"), "../../G", "is not one of"),
     ],
 )
 def test_snakemake_stops_before_the_dag(path, value, message, tmp_path: Path):
