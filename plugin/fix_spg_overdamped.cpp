@@ -64,7 +64,8 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), shear(0), fphi(0.01), eta(1.0), radius(-1.0), safety(0.5),
     bound(BOUND_LANCZOS), lanczos_iter(40), mobility(0.0), dt(0.0), first_run(1),
     affine_check(1), affine_active(0), saved_build_once(0), lamda_hold(nullptr), nhold(0),
-    maxhold(0), hold_step(-1), image_hold(nullptr), maximage(0), flip_step(-1)
+    maxhold(0), hold_step(-1), scalar_cache(0.0), scalar_step(-1), image_hold(nullptr),
+    maximage(0), flip_step(-1)
 {
   time_integrate = 1;
   force_reneighbor = 1;    // the affine rebuild check triggers builds through next_reneighbor
@@ -266,6 +267,7 @@ void FixSPGOverdamped::setup(int /*vflag*/)
   dt = update->dt;
   set_velocities();
   if (shear) hold_box();
+  scalar_step = -1;
 
   // replace LAMMPS's distance check for this run, if it is on and the hold
   // positions belong to the current lists (a 'run pre no' may skip the build)
@@ -591,5 +593,11 @@ double FixSPGOverdamped::stable_dt()
 
 double FixSPGOverdamped::compute_scalar()
 {
-  return stable_dt();
+  // once per time step of a run (thermo output and fix halt may both ask);
+  // setup() clears it, so a 'run 0' after changes always recomputes
+  if (scalar_step != update->ntimestep) {
+    scalar_cache = stable_dt();
+    scalar_step = update->ntimestep;
+  }
+  return scalar_cache;
 }

@@ -55,6 +55,9 @@ class FixSPGOverdamped : public Fix {
   int nhold, maxhold;
   bigint hold_step;        // time step of that build
   double h_hold[6];        // box shape matrix at that build
+  // f_ID of the current step (Lanczos costs about 40 force evaluations)
+  double scalar_cache;
+  bigint scalar_step;
 
   // y and z image flags before a flip of fix deform (see pre_exchange())
   imageint *image_hold;
