@@ -211,3 +211,21 @@ def test_bound_after_sheared_steps_sees_the_current_configuration(packing, bound
     else:
         exact = 0.5 * 2.0 / (m * np.linalg.eigvalsh(hessian(c, HERTZ, pack.n))[-1])
         assert 0.95 * exact < scalar <= exact * (1.0 + 1e-10)
+
+
+def test_bound_is_recomputed_after_a_change_between_runs(packing) -> None:
+    """f_ID is kept for the rest of a time step, but a `run 0` after moving atoms renews it."""
+    pack = packing(250, seed=8, maxiter=60)
+    lmp = open_lammps()
+    try:
+        start(lmp, pack.datafile)
+        lmp.command("fix flow all spg/overdamped")
+        evaluate(lmp)
+        before = lmp.extract_fix("flow", 0, 0)
+        assert lmp.extract_fix("flow", 0, 0) == before
+        lmp.command("change_box all x scale 0.97 y scale 0.97 z scale 0.97 remap")
+        evaluate(lmp)
+        after = lmp.extract_fix("flow", 0, 0)
+    finally:
+        lmp.close()
+    assert after < 0.95 * before  # compressed: stiffer contacts, smaller stable step
