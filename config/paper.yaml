@@ -22,11 +22,11 @@ statics:
   rattler_contacts: 4
 
 shear:
-  rate_units: Estar          # eta_s*gdot/E*, spanning 1e-12 ... 1e-4 as each law needs
-  rates: [1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9, 1.0e-10]
-  law_rates:                 # the softer laws have smaller G and need lower rates
-    power3: [1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9, 1.0e-10, 1.0e-11]
-    power5: [1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9, 1.0e-10, 1.0e-11, 1.0e-12]
+  # rates in units of G: every law and phi then reaches its yield plateau at the same
+  # eta_s*gdot/G (stress within ~10% of it at 1e-7, MODEL.md); in units of E* these span
+  # about 1e-12 (n = 5, phi = 0.70) to 1e-2 (piecewise, phi = 0.90)
+  rate_units: G
+  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7]
   strain_total: 100
   strain_steady: 80
   strain_sample: 0.05
