@@ -27,5 +27,6 @@ message(STATUS "Building the SPG plugin for LAMMPS ${SPG_LAMMPS_VERSION}")
 add_library(spgplugin MODULE spg_plugin.cpp pair_spg.cpp fix_spg_overdamped.cpp)
 target_link_libraries(spgplugin PRIVATE LAMMPS::lammps)
 target_compile_definitions(spgplugin PRIVATE SPG_LAMMPS_VERSION="${SPG_LAMMPS_VERSION}")
-target_compile_options(spgplugin PRIVATE -Wall -Wextra -O3)
+# no errno from sqrt: lets the compiler use the bare instruction in the pair loop
+target_compile_options(spgplugin PRIVATE -Wall -Wextra -O3 -fno-math-errno)
 set_target_properties(spgplugin PROPERTIES PREFIX "" SUFFIX ".so")
