@@ -23,8 +23,10 @@ import subprocess
 import sys
 import time
 from collections import defaultdict
+from datetime import datetime
 from pathlib import Path
 
+STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]")
 LOOP = re.compile(r"^Loop time of ([\d.eE+-]+) on (\d+) procs?", re.MULTILINE)
 
 
@@ -34,6 +36,26 @@ def lammps_seconds(logs: Path) -> dict[str, float]:
     for path in logs.rglob("*.log"):
         for loop, procs in LOOP.findall(path.read_text(errors="replace")):
             out[path.relative_to(logs).parts[0]] += float(loop) * int(procs)
+    return dict(out)
+
+
+def job_seconds(snakemake_logs: list[Path]) -> dict[str, float]:
+    """Per rule: summed durations of its jobs (1 s resolution) from Snakemake's own logs."""
+    out: dict[str, float] = defaultdict(float)
+    for path in snakemake_logs:
+        start: dict[str, datetime] = {}
+        stamp = None
+        for line in path.read_text().splitlines():
+            m = STAMP.match(line)
+            if m:
+                stamp = datetime.strptime(m.group(1), "%a %b %d %H:%M:%S %Y")
+                continue
+            m = re.match(r"^\s+jobid: (\d+)", line)
+            if m and stamp and m.group(1) not in start:
+                start[m.group(1)] = stamp
+            m = re.match(r"^Finished jobid: (\d+) \(Rule: (\w+)\)", line)
+            if m and m.group(1) in start and stamp:
+                out[m.group(2)] += (stamp - start.pop(m.group(1))).total_seconds()
     return dict(out)
 
 
@@ -53,6 +75,8 @@ def main() -> None:
     parser.add_argument("--campaign", required=True)
     parser.add_argument("--cores", type=int, default=2)
     parser.add_argument("--wall", type=float, help="wall seconds of a campaign already run")
+    parser.add_argument("--snakemake-logs", type=Path, nargs="*", default=[],
+                        help="with --wall: Snakemake's logs of that campaign (.snakemake/log)")
     parser.add_argument("snakemake_args", nargs="*")
     args = parser.parse_args()
     if args.wall is None:
@@ -61,13 +85,21 @@ def main() -> None:
                *args.snakemake_args]
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         wall = time.time() - t0
+        logs = [p for p in Path(".snakemake/log").glob("*.log") if p.stat().st_mtime >= t0]
     else:
         wall = args.wall
+        logs = args.snakemake_logs
+    jobs = job_seconds(logs)
     lmp = lammps_seconds(Path("logs") / args.campaign)
     bench = benchmark_seconds(Path("benchmarks") / args.campaign)
-    print(f"{'rule':<12}{'job wall s':>12}{'LAMMPS loop s':>15}")
+    print("LAMMPS loops by stage (log folder), benchmark files by stage, jobs by rule:")
+    print(f"{'stage':<12}{'benchmarked s':>14}{'LAMMPS loop s':>15}")
     for rule in sorted(set(lmp) | set(bench)):
-        print(f"{rule:<12}{bench.get(rule, 0.0):>12.1f}{lmp.get(rule, 0.0):>15.1f}")
+        print(f"{rule:<12}{bench.get(rule, 0.0):>14.1f}{lmp.get(rule, 0.0):>15.1f}")
+    print(f"{'rule':<20}{'job s':>8}")
+    for rule in sorted(jobs):
+        print(f"{rule:<20}{jobs[rule]:>8.0f}")
+    total_all = sum(jobs.values())
     total_lmp = sum(lmp.values())
     total_jobs = sum(bench.values())
     print(f"Snakemake wall {wall:.0f} s on {args.cores} cores = {args.cores * wall:.0f} core-s; "
@@ -75,6 +107,9 @@ def main() -> None:
     print(f"outside LAMMPS: {1.0 - total_lmp / (args.cores * wall):.1%} of the core-seconds "
           f"(upper bound); benchmarked jobs outside their LAMMPS loops: "
           f"{1.0 - total_lmp / total_jobs:.1%}" if total_jobs else "")
+    if total_all:
+        share = 1.0 - total_lmp / total_all
+        print(f"all jobs {total_all:.0f} s, outside LAMMPS loops: {share:.1%}")
 
 
 if __name__ == "__main__":
