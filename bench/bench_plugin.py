@@ -18,6 +18,7 @@ over the rounds are printed.
   v`, dt = 0.5 x the Lanczos estimate of the stability limit (what lammps_inputs/in.shear
   does), ghost velocities off;
 - ``spg-ehd``: the same with EHD near-field drag (`ehd yes`, ghost velocities on);
+- ``spg x2 newton off``: two ranks without the reverse communication of ghost forces;
 - ``spg-lammps-check``: ``spg`` with `neigh lammps` (LAMMPS's own rebuild check), to show what
   the affine rebuild check of the fix saves;
 - ``stock-best`` and ``spg-rate``: both routes at eta_s gdot / E* = 2e-7, stock at its best
@@ -66,6 +67,7 @@ units lj
 atom_style sphere
 atom_modify map array
 boundary p p p
+newton {newton}
 comm_modify vel {vel}
 read_data {data}
 change_box all triclinic
@@ -116,6 +118,7 @@ def configurations(strain: float, dt_stock: float, dt_best: float) -> dict[str, 
         "spg-lammps-check": dict(setup=spg(opts="neigh lammps"), vel="no", ranks=1),
         "stock x2": dict(setup=stock(dt_stock), vel="yes", ranks=2),
         "spg x2": dict(setup=spg(), vel="no", ranks=2),
+        "spg x2 newton off": dict(setup=spg(), vel="no", ranks=2, newton="off"),
         "stock-best": dict(setup=stock(dt_best, RATE_USER), vel="yes", ranks=1),
         "spg-rate": dict(setup=spg(erate=RATE_USER), vel="no", ranks=1),
         "spg-rate-0.8": dict(setup=spg(erate=RATE_USER, frac=0.8), vel="no", ranks=1),
@@ -172,7 +175,7 @@ def first_step_checks(data: Path) -> tuple[float, float, float]:
     for style in ("spg", "granular"):
         lmp = open_lammps(["-screen", "none", "-log", "none"])
         try:
-            lmp.commands_string(COMMON.format(vel="yes", data=data))
+            lmp.commands_string(COMMON.format(vel="yes", data=data, newton="on"))
             if style == "spg":
                 lmp.commands_string("pair_style spg power 1.5\npair_coeff * *")
             else:
@@ -217,7 +220,8 @@ def run_config(folder: Path, name: str, cfg: dict, data: Path, warm: int, steps:
     """One fresh LAMMPS run of a configuration; its parsed log."""
     tag = name.replace(" ", "_")
     script = folder / f"in.{tag}"
-    script.write_text(COMMON.format(vel=cfg["vel"], data=data) + cfg["setup"]
+    script.write_text(COMMON.format(vel=cfg["vel"], data=data, newton=cfg.get("newton", "on"))
+                      + cfg["setup"]
                       + TAIL.format(warm=warm, steps=steps))
     log = folder / f"log.{tag}"
     cmd = [str(BIN / "lmp"), "-in", str(script), "-log", str(log), "-screen", "none"]
@@ -341,11 +345,11 @@ def main() -> None:
                 ratio *= res[a]["dt"] / res[b]["dt"]
             print(f"{a} / {b} per CPU second: {ratio:.2f}"
                   + (" (per strain unit)" if a in PER_STRAIN else " (per step)"))
-    for route in ("stock", "spg"):
-        if route in res and f"{route} x2" in res:
-            eff = res[f"{route} x2"]["rate"] / (2.0 * res[route]["rate"])
-            best = res[f"{route} x2"]["max"] / (2.0 * res[route]["max"])
-            print(f"parallel efficiency {route}, 2 MPI ranks: {eff:.3f} from the medians, "
+    for route, par in (("stock", "stock x2"), ("spg", "spg x2"), ("spg", "spg x2 newton off")):
+        if route in res and par in res:
+            eff = res[par]["rate"] / (2.0 * res[route]["rate"])
+            best = res[par]["max"] / (2.0 * res[route]["max"])
+            print(f"parallel efficiency {par} over {route}: {eff:.3f} from the medians, "
                   f"{best:.3f} from the best rounds")
     for name in ("spg", "stock"):
         if name in res:
