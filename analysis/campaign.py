@@ -13,14 +13,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.errors import TooFewPointsError
-from analysis.io import (
-    Configuration,
-    PathLike,
-    StaticsProtocol,
-    read_lammps_columns,
-    write_timeseries,
-)
-from analysis.provenance import run_attributes
+from analysis.io import Configuration, StaticsProtocol
 from analysis.statics import (
     StretchModulus,
     combine_axes,
@@ -170,26 +163,3 @@ def flow_record(
         "layering": score,
         "ordered": bool(is_ordered(score, ordering_threshold)),
     }
-
-
-def convert_timeseries(
-    stress: PathLike,
-    timeseries: PathLike,
-    run: dict[str, Any],
-    rate_estar: float,
-    config: dict[str, Any],
-) -> str:
-    """Write one shear run's LAMMPS stress samples as its HDF5 time series.
-
-    The file attributes are the run's parameters, its applied rate eta_s*gdot/E*,
-    the campaign's config and the software versions (:func:`run_attributes`).
-
-    Returns
-    -------
-    str
-        A one-line summary for the job's log.
-    """
-    frame = read_lammps_columns(stress, step_column="TimeStep")
-    attrs = run_attributes(run=run, rate_estar=rate_estar, config=config)
-    write_timeseries(timeseries, frame, attrs)
-    return f"{len(frame)} samples, strain {frame['strain'].iloc[-1]:.4f}\n"

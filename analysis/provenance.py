@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import subprocess
-from functools import lru_cache
 from importlib import metadata
 from typing import Any
 
@@ -23,7 +22,6 @@ PACKAGES = (
 )
 
 
-@lru_cache(maxsize=1)
 def software_versions() -> dict[str, str]:
     """Versions of the packages that produce the results, and the git commit of the project."""
     versions = {}

@@ -5,8 +5,6 @@ import sys
 from itertools import product
 from pathlib import Path
 
-from analysis.campaign import convert_timeseries
-
 
 def fmt(x):
     """The one spelling of a number in paths and wildcards: 0.8 and 0.80 -> '0.8'."""

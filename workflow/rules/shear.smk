@@ -70,8 +70,6 @@ rule shear:
 
 
 rule timeseries:
-    # in the Snakemake process itself: a script job per run would spend most of its
-    # time starting Python and importing the analysis stack
     input:
         unpack(shear_inputs),
         stress=f"{RUN_DIR}/stress.txt",
@@ -79,16 +77,11 @@ rule timeseries:
         timeseries=f"{RUN_DIR}/stress.h5",
     log:
         logged(f"{RUN_DIR}/timeseries.log"),
+    conda:
+        "../envs/spg.yaml"
     params:
         run=timeseries_params,
         rate_estar=rate_estar,
         config=config,
-    run:
-        summary = convert_timeseries(
-            input.stress,
-            output.timeseries,
-            params.run,
-            float(params.rate_estar),
-            params.config,
-        )
-        Path(log[0]).write_text(summary)
+    script:
+        "../scripts/timeseries.py"
