@@ -324,6 +324,14 @@ def _weighted_fit(fit: Any, x: np.ndarray, y: np.ndarray, err: np.ndarray,
     return fit(x, y, sigma, **kwargs)
 
 
+def _require_points(x: np.ndarray, y: np.ndarray, min_points: int) -> None:
+    """Raise FitError unless a curve has ``min_points`` points and as many positive values."""
+    if x.size < min_points:
+        raise FitError(f"{x.size} usable points (need {min_points})")
+    if np.sum(y > 0) < min_points:
+        raise FitError(f"{int(np.sum(y > 0))} positive values (need {min_points})")
+
+
 def fits_hb(flow_mean: pd.DataFrame, min_points: int = MIN_POINTS) -> pd.DataFrame:
     """Herschel-Bulkley fits q = yield + k (eta_s gdot / E*)^m of each flow curve.
 
@@ -351,10 +359,7 @@ def fits_hb(flow_mean: pd.DataFrame, min_points: int = MIN_POINTS) -> pd.DataFra
             result = None
             reason = ""
             try:
-                if x.size < min_points:
-                    raise FitError(f"{x.size} usable points (need {min_points})")
-                if np.sum(y > 0) < min_points:
-                    raise FitError(f"{int(np.sum(y > 0))} positive values (need {min_points})")
+                _require_points(x, y, min_points)
                 result = _weighted_fit(fit_herschel_bulkley, x, y, err)
             except FitError as error:
                 reason = str(error)
@@ -487,10 +492,7 @@ def fits_master(
             result = None
             reason = ""
             try:
-                if x.size < min_points:
-                    raise FitError(f"{x.size} usable points (need {min_points})")
-                if np.sum(y > 0) < min_points:
-                    raise FitError(f"{int(np.sum(y > 0))} positive values (need {min_points})")
+                _require_points(x, y, min_points)
                 offset = 1.0 if quantity == "sigma" else None
                 result = _weighted_fit(fit_master_curve, x, y, err, offset=offset)
             except FitError as error:
