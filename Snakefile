@@ -17,6 +17,7 @@ validate(config, "workflow/schemas/config.schema.yaml")
 include: "workflow/rules/common.smk"
 include: "workflow/rules/packing.smk"
 include: "workflow/rules/statics.smk"
+include: "workflow/rules/quasistatic.smk"
 include: "workflow/rules/shear.smk"
 include: "workflow/rules/aggregate.smk"
 include: "workflow/rules/fit.smk"

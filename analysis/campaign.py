@@ -21,7 +21,7 @@ from analysis.statics import (
     modulus_from_shear,
     modulus_from_stretch,
 )
-from analysis.steady import steady_stresses
+from analysis.steady import statistical_inefficiency, steady_stresses
 from analysis.structure import is_ordered, layering_order
 
 
@@ -127,7 +127,6 @@ def flow_record(
     frame: pd.DataFrame,
     attrs: dict[str, Any],
     final: Configuration,
-    strain_steady: float,
     ordering_threshold: float,
     modulus: float | None,
 ) -> dict[str, Any]:
@@ -136,18 +135,16 @@ def flow_record(
     Parameters
     ----------
     frame, attrs
-        The run's time series and attributes (:func:`analysis.io.read_timeseries`).
+        The run's time series and attributes (:func:`analysis.io.read_timeseries`); the steady
+        window starts at ``attrs["strain_transient"]``, where the launcher's stop rule put it.
     final
         Its end state, for the layering score.
-    strain_steady
-        Average over the last ``strain_steady`` strain units.
     ordering_threshold
         Layering score above which the run counts as ordered.
     modulus
         G of its (law, phi), to report the rate as eta_s gdot / G.
     """
-    strain_end = float(frame["strain"].max())
-    steady = steady_stresses(frame, strain_end - strain_steady, extra={"Z": "Z"})
+    steady = steady_stresses(frame, float(attrs["strain_transient"]), extra={"Z": "Z"})
     score = layering_order(final.positions, final.box)
     nearfield = str(attrs["nearfield"])
     rate_estar = float(attrs["rate_Estar"])
@@ -160,6 +157,55 @@ def flow_record(
         "rate_Estar": rate_estar,
         "rate_G": rate_estar / modulus if modulus else np.nan,
         **{k: v for k, v in steady.items()},
+        "strain_transient": float(attrs["strain_transient"]),
+        "stop_reason": str(attrs["stop_reason"]),
         "layering": score,
         "ordered": bool(is_ordered(score, ordering_threshold)),
     }
+
+
+def _mean_sem(values: np.ndarray) -> tuple[float, float]:
+    """Mean and its standard error sqrt(g var / n) of a correlated series (g: statistical
+    inefficiency), as the stop rule computes it."""
+    n = values.size
+    if n < 2:
+        return float(values.mean()) if n else np.nan, np.nan
+    g = statistical_inefficiency(values)
+    return float(values.mean()), float(np.sqrt(g * values.var(ddof=1) / n))
+
+
+def quasistatic_record(frame: pd.DataFrame, attrs: dict[str, Any]) -> dict[str, Any]:
+    """Yield stress and normal-stress differences of one quasi-static run.
+
+    The means are over the steady window ``strain >= attrs["strain_transient"]`` of the
+    per-step series (after each step's relaxation): sigma_y = <sigma_xy>, N1_y =
+    <sigma_xx - sigma_yy>, N2_y = <sigma_yy - sigma_zz>, each with the standard error of its
+    mean from its statistical inefficiency. Stresses in E*.
+    """
+    window = frame["strain"].to_numpy() >= float(attrs["strain_transient"])
+    part = frame[window]
+    series = {
+        "sigma_y": part["sigma_xy"].to_numpy(),
+        "N1_y": (part["sigma_xx"] - part["sigma_yy"]).to_numpy(),
+        "N2_y": (part["sigma_yy"] - part["sigma_zz"]).to_numpy(),
+    }
+    record: dict[str, Any] = {
+        "law": attrs["law"],
+        "phi": float(attrs["phi"]),
+        "seed": int(attrs["seed"]),
+        "N": int(attrs["n_particles"]),
+    }
+    for name, values in series.items():
+        record[name], record[f"{name}_err"] = _mean_sem(values)
+    strain = part["strain"].to_numpy()
+    record |= {
+        "dgamma": float(attrs["dgamma"]),
+        "strain_steady": float(strain[-1] - strain[0]) if strain.size else 0.0,
+        "strain_transient": float(attrs["strain_transient"]),
+        "strain_total": float(frame["strain"].iloc[-1]),
+        "n_events": int(attrs["n_events"]),
+        "mean_drop": float(attrs["mean_drop"]),
+        "stop_reason": str(attrs["stop_reason"]),
+        "relax": str(attrs["relax"]),
+    }
+    return record

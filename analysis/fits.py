@@ -30,16 +30,24 @@ Parameters held fixed (an exponent, Z_c, phi_c, the yield value or the offset) a
 
 Bounds: prefactor > 0, 0 <= phi_c < min(phi), 0 < exponent < 20 (zeta < 5), 0 <= Z_c <= min(Z);
 yield >= 0 (a free offset likewise), k > 0, 0 < m < 2. The intervals are symmetric
-(estimate +- t stderr) and are not clipped at the bounds. Initial guesses come from a profile
-over a grid of the non-linear parameters, each grid point solved by (non-negative) linear least
-squares, which makes the fits robust with as few as one more point than parameters.
+(estimate +- t stderr) and are not clipped at the bounds. A parameter whose optimum lies on a
+bound (the cost would still fall beyond it) is listed in ``FitResult.at_bound``: its value is
+the bound, not an estimate, and its interval is not a confidence interval.
+
+Initial guesses come from a profile over a grid of the non-linear parameters, each grid point
+solved by (non-negative) linear least squares, which makes the fits robust with as few as one
+more point than parameters.
 
 Herschel-Bulkley fits are carried out with k_ref = k x_ref^m, x_ref the geometric mean of the
 rates, which decorrelates k and m; the covariance of (yield, k, m) follows by the delta method.
+A yield value held at a measured value (the quasi-static yield stress) can carry its standard
+error, propagated into k and m by refitting at the held value +- its error
+(:func:`fit_herschel_bulkley`, ``yield_fixed_err``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -100,6 +108,13 @@ class FitResult:
         Parameters held fixed, name -> value.
     weighted : bool
         Whether standard deviations were given.
+    fixed_err : mapping
+        Standard errors of held parameters whose uncertainty was propagated into ``cov``
+        (e.g. a yield value held at a measured value), name -> standard error.
+    at_bound : mapping
+        Free parameters pinned at a bound of the fit, name -> ``"lower"`` or ``"upper"``:
+        the optimum is on the bound and the unconstrained optimum lies beyond it (their
+        intervals are then not meaningful as confidence intervals).
     """
 
     model: str
@@ -111,6 +126,8 @@ class FitResult:
     chi2_red: float
     fixed: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     weighted: bool = False
+    fixed_err: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    at_bound: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "names", tuple(self.names))
@@ -118,6 +135,8 @@ class FitResult:
         object.__setattr__(self, "cov", _frozen(self.cov))
         object.__setattr__(self, "ci95", _frozen(self.ci95))
         object.__setattr__(self, "fixed", MappingProxyType(dict(self.fixed)))
+        object.__setattr__(self, "fixed_err", MappingProxyType(dict(self.fixed_err)))
+        object.__setattr__(self, "at_bound", MappingProxyType(dict(self.at_bound)))
 
     @property
     def stderr(self) -> np.ndarray:
@@ -155,13 +174,15 @@ class FitResult:
     def as_dict(self) -> dict[str, Any]:
         """Flat record: model, n_points, chi2_red, weighted, and for every parameter (free and
         fixed, in model order) ``name``, ``name_lo``, ``name_hi``, ``name_stderr`` (NaN
-        intervals and errors for fixed ones), plus ``fixed`` (comma-separated names)."""
+        intervals for fixed ones, and NaN errors unless given in ``fixed_err``), plus ``fixed``
+        and ``at_bound`` (comma-separated names)."""
         out: dict[str, Any] = {
             "model": self.model,
             "n_points": self.n_points,
             "chi2_red": self.chi2_red,
             "weighted": self.weighted,
             "fixed": ",".join(self.fixed),
+            "at_bound": ",".join(self.at_bound),
         }
         errors = self.stderr
         for name in MODELS[self.model].names:
@@ -173,7 +194,8 @@ class FitResult:
                 out[f"{name}_stderr"] = float(errors[i])
             elif name in self.fixed:
                 out[name] = float(self.fixed[name])
-                out[f"{name}_lo"] = out[f"{name}_hi"] = out[f"{name}_stderr"] = float("nan")
+                out[f"{name}_lo"] = out[f"{name}_hi"] = float("nan")
+                out[f"{name}_stderr"] = float(self.fixed_err.get(name, float("nan")))
         return out
 
     def predict(self, x: np.ndarray) -> np.ndarray:
@@ -338,6 +360,7 @@ def _run(
     half = stats.t.ppf(0.975, dof) * stderr
     names_all = MODELS[model].names
     fixed = {names_all[i]: float(full_pub[i]) for i in range(full.size) if i not in free}
+    at_bound = _pinned(p, lo, hi, jac, residual(p), solution.active_mask)
     return FitResult(
         model=model,
         names=tuple(names_all[i] for i in free),
@@ -348,7 +371,26 @@ def _run(
         chi2_red=chi2_red,
         fixed=fixed,
         weighted=sigma is not None,
+        at_bound={names_all[free[i]]: side for i, side in at_bound.items()},
     )
+
+
+def _pinned(p: np.ndarray, lo: np.ndarray, hi: np.ndarray, jac: np.ndarray,
+            residual: np.ndarray, active: np.ndarray) -> dict[int, str]:
+    """Free parameters (by position) pinned at a bound: the optimiser reports the bound as
+    active, or a Newton step in that parameter alone, -g_i / H_ii with g = J^T r and
+    H = J^T J, crosses it (the cost still falls beyond the bound: the Karush-Kuhn-Tucker
+    condition of a pinned parameter; at an interior optimum g = 0)."""
+    curvature = np.sum(jac**2, axis=0)
+    gradient = jac.T @ residual
+    step = np.where(curvature > 0, -gradient / np.where(curvature > 0, curvature, 1.0), 0.0)
+    out: dict[int, str] = {}
+    for i in range(p.size):
+        if active[i] < 0 or (np.isfinite(lo[i]) and p[i] + step[i] < lo[i]):
+            out[i] = "lower"
+        elif active[i] > 0 or (np.isfinite(hi[i]) and p[i] + step[i] > hi[i]):
+            out[i] = "upper"
+    return out
 
 
 def _weighted_lstsq(design: np.ndarray, y: np.ndarray, w: np.ndarray,
@@ -624,6 +666,7 @@ def fit_herschel_bulkley(
     y: np.ndarray,
     sigma: np.ndarray | None = None,
     yield_fixed: float | None = None,
+    yield_fixed_err: float | None = None,
 ) -> FitResult:
     """Fit a Herschel-Bulkley law y = yield + k rate^m.
 
@@ -637,12 +680,20 @@ def fit_herschel_bulkley(
         Shape (n,): standard deviations of y (absolute), or None for an unweighted fit.
     yield_fixed
         Hold the yield value fixed.
+    yield_fixed_err
+        Standard error of the held yield value (e.g. of a quasi-static yield stress), to be
+        propagated into k and m; None or 0: the held value is taken as exact. The fit is
+        repeated with the yield held at ``yield_fixed +- yield_fixed_err``; with D the
+        difference of the (k, m) of the two refits, the covariance becomes
+        cov + (D/2)(D/2)^T (linear propagation by central differences: half the spread in
+        quadrature, with the k-m correlation it induces), and the 95% intervals are
+        recomputed from it with the same t quantile.
 
     Returns
     -------
     FitResult
         Model ``herschel_bulkley``; free parameters (yield, k, m) or (k, m). Units: yield as y,
-        k as y / rate^m, m dimensionless.
+        k as y / rate^m, m dimensionless. With ``yield_fixed_err``, ``fixed_err`` holds it.
 
     Raises
     ------
@@ -653,7 +704,25 @@ def fit_herschel_bulkley(
     FitDidNotConvergeError
         The optimiser failed.
     """
-    return _fit_offset_power("herschel_bulkley", rate, y, sigma, yield_fixed, "rate")
+    if yield_fixed_err is not None and yield_fixed is None:
+        raise InvalidValueError("yield_fixed_err", yield_fixed_err, "needs yield_fixed")
+    result = _fit_offset_power("herschel_bulkley", rate, y, sigma, yield_fixed, "rate")
+    if yield_fixed_err is None or yield_fixed_err == 0:
+        return result
+    if not (np.isfinite(yield_fixed_err) and yield_fixed_err > 0):
+        raise InvalidValueError("yield_fixed_err", yield_fixed_err, "must be finite and >= 0")
+    assert yield_fixed is not None
+    up, down = (_fit_offset_power("herschel_bulkley", rate, y, sigma,
+                                  yield_fixed + sign * yield_fixed_err, "rate")
+                for sign in (1.0, -1.0))
+    half = 0.5 * (up.params - down.params)
+    cov = result.cov + np.outer(half, half)
+    stderr = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    width = stats.t.ppf(0.975, result.dof) * stderr
+    return dataclasses.replace(
+        result, cov=cov, ci95=np.column_stack((result.params - width, result.params + width)),
+        fixed_err={"yield": float(yield_fixed_err)},
+    )
 
 
 def fit_master_curve(

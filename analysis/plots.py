@@ -1,10 +1,13 @@
 """Figures of the paper from the campaign tables (see :mod:`analysis.tables`).
 
 Conventions: one colour and one marker per volume fraction (viridis over the phi present),
-seed means with error bars of one standard deviation over seeds, fitted curves dashed (gid
-``"fit"``), the experimental microgel master curve solid grey (gid ``"experiment"``), log axes
-for flow curves. Points of runs that ordered are drawn hollow: they are excluded from the fits.
-Units: R = 1, E* = 1, eta_s = 1.
+seed means with error bars of one standard deviation over seeds, fitted curves (gid ``"fit"``)
+dashed, or dash-dotted for a Herschel-Bulkley fit whose yield is free where a quasi-static one
+could not be used, the experimental microgel master curve solid grey (gid ``"experiment"``),
+log axes for flow curves. The quasi-static (zero-rate) value of a flow curve is a hollow star
+at the left of the curve joined to its lowest rate by a dotted line, in the curve's colour
+(gid ``"quasistatic"``). Points of runs that ordered are drawn hollow: they are excluded from
+the fits. Units: R = 1, E* = 1, eta_s = 1.
 
 Panel functions take ``ax=None`` (a new figure is made) and return the axes; ``fig*`` functions
 build a whole figure and return the :class:`matplotlib.figure.Figure`. Figures are made with
@@ -21,8 +24,10 @@ from typing import Any
 import matplotlib
 import numpy as np
 import pandas as pd
+from matplotlib import ticker
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from analysis import tables as tbl
 from analysis.fits import EXPERIMENTAL_MICROGEL, experimental_master_curve
@@ -39,6 +44,12 @@ RATE_LABELS = {
 LAW_LABELS = {"power1.5": r"$n=1.5$", "power3": r"$n=3$", "power5": r"$n=5$",
               "piecewise": "piecewise"}
 PANEL_SIZE = (3.2, 2.6)
+#: Line style of a Herschel-Bulkley fit by ``yield_source``.
+FIT_STYLES = {"quasistatic": "--", "free": "-."}
+FIT_LABELS = {"quasistatic": "HB fit, yield quasi-static", "free": "HB fit, yield free"}
+QUASISTATIC_LABEL = "quasi-static (zero rate)"
+#: The quasi-static marker sits this factor below a curve's lowest rate.
+QUASISTATIC_OFFSET = 10**-0.6
 
 
 # --------------------------------------------------------------------------------------------
@@ -128,14 +139,41 @@ def _errorbar(ax: Axes, x: Any, y: Any, yerr: Any = None, log: bool = True,
                        **style)
 
 
-def _fit_line(ax: Axes, x: np.ndarray, y: np.ndarray, log: bool = True, **style: Any) -> Any:
+def _fit_line(ax: Axes, x: np.ndarray, y: np.ndarray, log: bool = True,
+              linestyle: str = "--", **style: Any) -> Any:
     keep = np.isfinite(x) & np.isfinite(y)
     if log:
         keep &= (x > 0) & (y > 0)
     if not np.any(keep):
         return None
-    (line,) = ax.plot(x[keep], y[keep], linestyle="--", linewidth=1.0, gid="fit", **style)
+    (line,) = ax.plot(x[keep], y[keep], linestyle=linestyle, linewidth=1.0, gid="fit", **style)
     return line
+
+
+def _mark_quasistatic(ax: Axes, rate_min: float, value: float, color: Any) -> Any:
+    """Hollow star at (rate_min * QUASISTATIC_OFFSET, value), dotted to (rate_min, value)."""
+    if not (np.isfinite(rate_min) and rate_min > 0 and np.isfinite(value) and value > 0):
+        return None
+    left = rate_min * QUASISTATIC_OFFSET
+    (line,) = ax.plot([left, rate_min], [value, value], linestyle=":", linewidth=1.0,
+                      color=color, marker="*", markevery=[0], markersize=7,
+                      markerfacecolor="none", markeredgecolor=color, gid="quasistatic")
+    return line
+
+
+def _key_handles(axes: Sequence[Axes]) -> list[Line2D]:
+    """Legend keys (black) for the fit styles and quasi-static marks drawn in ``axes``."""
+    drawn_styles = {line.get_linestyle() for ax in axes for line in ax.lines
+                    if line.get_gid() == "fit"}
+    handles = []
+    for source, linestyle in FIT_STYLES.items():
+        if linestyle in drawn_styles:
+            handles.append(Line2D([], [], color="k", linestyle=linestyle, linewidth=1.0,
+                                  label=FIT_LABELS[source]))
+    if any(line.get_gid() == "quasistatic" for ax in axes for line in ax.lines):
+        handles.append(Line2D([], [], color="k", linestyle=":", linewidth=1.0, marker="*",
+                              markerfacecolor="none", markersize=7, label=QUASISTATIC_LABEL))
+    return handles
 
 
 def _no_data(ax: Axes) -> None:
@@ -150,11 +188,15 @@ def _legend(ax: Axes, **kwargs: Any) -> None:
         ax.legend(handles, labels, fontsize="x-small", frameon=False, **kwargs)
 
 
-def _figure_legend(fig: Figure, ax: Axes, loc: str = "outside right upper") -> None:
-    """Legend of ``ax``'s labelled artists outside the panels (multi-panel figures)."""
+def _figure_legend(fig: Figure, ax: Axes, loc: str = "outside right upper",
+                   extra: Sequence[Any] = (), title: str | None = None) -> None:
+    """Legend of ``ax``'s labelled artists, then ``extra`` handles, outside the panels."""
     handles, labels = ax.get_legend_handles_labels()
+    handles = list(handles) + list(extra)
+    labels = list(labels) + [h.get_label() for h in extra]
     if handles:
-        fig.legend(handles, labels, loc=loc, fontsize="x-small", frameon=False)
+        fig.legend(handles, labels, loc=loc, fontsize="x-small", frameon=False, title=title,
+                   title_fontsize="x-small", alignment="left")
 
 
 def _row(frame: pd.DataFrame | None, **where: Any) -> pd.Series | None:
@@ -171,8 +213,32 @@ def _row(frame: pd.DataFrame | None, **where: Any) -> pd.Series | None:
             mask &= (frame[column] == value).to_numpy()
     hits = frame[mask]
     if "reason" in hits.columns:
-        hits = hits[hits["reason"].fillna("") == ""]
+        hits = hits[[tbl.fit_usable(r) for r in hits["reason"]]]
     return hits.iloc[0] if len(hits) else None
+
+
+def _hb_fit(fits_hb: pd.DataFrame | None, **where: Any) -> pd.Series | None:
+    """The Herschel-Bulkley fit of a curve to draw: the one with its yield held at the
+    quasi-static value where it is usable, else the free one (tables without
+    ``yield_source`` hold free fits only)."""
+    if fits_hb is None or "yield_source" not in fits_hb.columns:
+        return _row(fits_hb, **where)
+    for source in ("quasistatic", "free"):
+        fit = _row(fits_hb, yield_source=source, **where)
+        if fit is not None:
+            return fit
+    return None
+
+
+def _quasistatic_value(quasistatic_mean: pd.DataFrame | None, law: str, phi: float,
+                       quantity: str) -> float:
+    """Quasi-static sigma_y, N1_y or -N2_y of (law, phi); NaN if unknown."""
+    if quasistatic_mean is None or quasistatic_mean.empty:
+        return float("nan")
+    column, sign = tbl.QUASISTATIC_YIELD[quantity]
+    hit = quasistatic_mean[(quasistatic_mean["law"] == law) & np.isclose(
+        quasistatic_mean["phi"].to_numpy(dtype=float), phi)]
+    return sign * float(hit[column].iloc[0]) if len(hit) else float("nan")
 
 
 def _phi_curve(row: pd.Series, phi: np.ndarray) -> np.ndarray:
@@ -301,8 +367,10 @@ def _curve_rows(flow_mean: pd.DataFrame, law: str, nearfield: str, mu: float | N
 
 
 def _draw_curve(ax: Axes, data: pd.DataFrame, quantity: str, fit: pd.Series | None,
-                style: dict[str, Any], label: str | None, hollow_all: bool = False) -> None:
-    """Seed-mean points of one curve (ordered rates hollow) and its HB fit."""
+                style: dict[str, Any], label: str | None, hollow_all: bool = False,
+                quasistatic: float = float("nan")) -> None:
+    """Seed-mean points of one curve (ordered rates hollow), its HB fit (dashed when its
+    yield is the quasi-static one, dash-dotted when free) and its quasi-static value."""
     values = tbl._quantity_values(data, quantity)
     std = tbl._quantity_values(data, quantity, "_std")
     ordered = data["ordered"].astype(bool).to_numpy()
@@ -314,13 +382,21 @@ def _draw_curve(ax: Axes, data: pd.DataFrame, quantity: str, fit: pd.Series | No
                           hollow=True, **dict(style)) or drawn
     if fit is not None and drawn is not None:
         rate = _span(data["rate_Estar"])
-        _fit_line(ax, rate, _hb_curve(fit, rate), color=style["color"])
+        source = str(fit.get("yield_source", "quasistatic"))
+        _fit_line(ax, rate, _hb_curve(fit, rate), color=style["color"],
+                  linestyle=FIT_STYLES.get(source, "--"))
+    if drawn is not None:
+        rates = data["rate_Estar"].to_numpy(dtype=float)
+        rates = rates[np.isfinite(rates) & (rates > 0)]
+        if rates.size:
+            _mark_quasistatic(ax, float(rates.min()), quasistatic, style["color"])
 
 
 def plot_flow_curve(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quantity: str,
                     law: str, nearfield: str = "none", mu: float | None = None,
                     ax: Axes | None = None, hollow: bool = False, label_suffix: str = "",
-                    phis: Sequence[float] | None = None, mark_empty: bool = True) -> Axes:
+                    phis: Sequence[float] | None = None, mark_empty: bool = True,
+                    quasistatic_mean: pd.DataFrame | None = None) -> Axes:
     """One quantity (sigma, N1 or -N2) versus eta_s gdot / E*, one series per phi, with HB fits.
 
     Parameters
@@ -328,7 +404,9 @@ def plot_flow_curve(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quant
     flow_mean
         :func:`analysis.tables.flow_mean`.
     fits_hb
-        :func:`analysis.tables.fits_hb` (fits drawn dashed where they succeeded), or None.
+        :func:`analysis.tables.fits_hb`, or None. The fit drawn is the one with the yield
+        held at the quasi-static value where it is usable (dashed), else the free one
+        (dash-dotted).
     quantity
         ``"sigma"``, ``"N1"`` or ``"-N2"``.
     law, nearfield, mu
@@ -341,6 +419,10 @@ def plot_flow_curve(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quant
         Volume fractions shown (default: all present). Colours are fixed by all phi present.
     mark_empty
         Write "no data" on an axes left empty (set False when more series follow).
+    quasistatic_mean
+        :func:`analysis.tables.quasistatic_mean`: the quasi-static value of each (law, phi)
+        is marked at the left of its curve, for curves whose near-field drag vanishes at
+        zero rate. None: no marks.
     """
     ax = _axes(ax)
     data_all = _curve_rows(flow_mean, law, nearfield, mu)
@@ -350,11 +432,14 @@ def plot_flow_curve(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quant
         data = data_all[np.isclose(data_all["phi"].to_numpy(dtype=float), phi)]
         if data.empty:
             continue
-        fit = _row(fits_hb, law=law, nearfield=nearfield, phi=float(phi), quantity=quantity,
-                   **({} if mu is None else {"mu": float(mu)}))
+        fit = _hb_fit(fits_hb, law=law, nearfield=nearfield, phi=float(phi),
+                      quantity=quantity, **({} if mu is None else {"mu": float(mu)}))
         style = styles.get(float(phi), {"color": "k", "marker": "o"})
+        applies = tbl.zero_rate_limit_applies(nearfield, 0.0 if mu is None else float(mu))
+        quasistatic = _quasistatic_value(quasistatic_mean, law, float(phi), quantity) if (
+            applies) else float("nan")
         _draw_curve(ax, data, quantity, fit, style, rf"$\phi={phi:.2f}${label_suffix}",
-                    hollow_all=hollow)
+                    hollow_all=hollow, quasistatic=quasistatic)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(RATE_LABELS["Estar"])
@@ -364,30 +449,45 @@ def plot_flow_curve(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quant
     return ax
 
 
+#: Legend title of the sliding-friction panels of Fig. 4.
+MU_NOTE = ("sliding friction: fits of $\\mu>0$\nhave a free yield (Coulomb\nfriction does "
+           "not vanish\nat zero rate)")
+
+
 def fig4_nearfield(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None = None,
-                   law: str = "piecewise", phi_mu: float = 0.80) -> Figure:
+                   law: str = "piecewise", phi_mu: float = 0.80,
+                   quasistatic_mean: pd.DataFrame | None = None) -> Figure:
     """Paper Fig. 4: near-field drag on and off for the piecewise law (2 x 3 panels).
 
     Top row: sigma, N1, -N2 versus eta_s gdot/E* at each phi without near-field drag (filled)
-    and with EHD drag (hollow). Bottom row: at the phi closest to ``phi_mu`` among the
-    sliding-friction runs, one series per mu (mu = 0 is the run without near-field drag).
+    and with EHD drag (hollow); both vanish at zero rate, so both share the quasi-static value
+    of (law, phi), marked once, and their fits hold it where they can. Bottom row: at the phi
+    closest to ``phi_mu`` among the sliding-friction runs, one series per mu (mu = 0 is the
+    run without near-field drag); Coulomb friction persists at zero rate, so the fits of
+    mu > 0 keep a free yield (said in the legend title).
     """
     fig, axes = _grid(2, 3)
     for j, quantity in enumerate(tbl.FLOW_QUANTITIES):
         ax = axes[0, j]
         plot_flow_curve(flow_mean, fits_hb, quantity, law, "none", ax=ax,
-                        label_suffix=", none", mark_empty=False)
+                        label_suffix=", none", mark_empty=False,
+                        quasistatic_mean=quasistatic_mean)
         plot_flow_curve(flow_mean, fits_hb, quantity, law, "ehd", ax=ax, hollow=True,
                         label_suffix=", EHD", mark_empty=False)
         _no_data(ax)
-        _plot_mu_series(flow_mean, fits_hb, quantity, law, phi_mu, axes[1, j])
-    _figure_legend(fig, axes[0, 0], "outside right upper")
-    _figure_legend(fig, axes[1, 0], "outside right lower")
+        _plot_mu_series(flow_mean, fits_hb, quantity, law, phi_mu, axes[1, j],
+                        quasistatic_mean)
+    _figure_legend(fig, axes[0, 0], "outside right upper", _key_handles(axes[0]))
+    has_mu = bool(len(flow_mean)) and bool(((flow_mean["law"] == law)
+                                            & (flow_mean["nearfield"] == "mu")).any())
+    _figure_legend(fig, axes[1, 0], "outside right lower", _key_handles(axes[1]),
+                   title=MU_NOTE if has_mu else None)
     return fig
 
 
 def _plot_mu_series(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quantity: str,
-                    law: str, phi_mu: float, ax: Axes) -> None:
+                    law: str, phi_mu: float, ax: Axes,
+                    quasistatic_mean: pd.DataFrame | None = None) -> None:
     friction = flow_mean[(flow_mean["law"] == law) & (flow_mean["nearfield"] == "mu")]
     if len(friction):
         phis = friction["phi"].to_numpy(dtype=float)
@@ -399,8 +499,12 @@ def _plot_mu_series(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quant
             data = _curve_rows(flow_mean, law, nearfield, mu if nearfield == "mu" else None, phi)
             if data.empty:
                 continue
-            fit = _row(fits_hb, law=law, nearfield=nearfield, mu=mu, phi=phi, quantity=quantity)
-            _draw_curve(ax, data, quantity, fit, styles[mu], rf"$\mu={mu:g}$")
+            fit = _hb_fit(fits_hb, law=law, nearfield=nearfield, mu=mu, phi=phi,
+                          quantity=quantity)
+            quasistatic = _quasistatic_value(quasistatic_mean, law, phi, quantity) if (
+                tbl.zero_rate_limit_applies(nearfield, mu)) else float("nan")
+            _draw_curve(ax, data, quantity, fit, styles[mu], rf"$\mu={mu:g}$",
+                        quasistatic=quasistatic)
         ax.set_title(rf"$\phi={phi:.2f}$", fontsize="small")
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -409,10 +513,13 @@ def _plot_mu_series(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quant
     _no_data(ax)
 
 
-def fig5_flow_curves(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None = None) -> Figure:
+def fig5_flow_curves(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None = None,
+                     quasistatic_mean: pd.DataFrame | None = None) -> Figure:
     """Paper Fig. 5: sigma, N1, -N2 versus eta_s gdot/E* with HB fits.
 
     One row per power law present (n = 1.5, 3, 5), columns sigma, N1, -N2; nearfield "none".
+    With ``quasistatic_mean``, each curve's quasi-static value is marked at its left; the fits
+    drawn hold the yield at it where they can (see :func:`plot_flow_curve`).
     """
     laws = _power_laws(flow_mean["law"]) if len(flow_mean) else []
     fig, axes = _grid(max(len(laws), 1), 3)
@@ -422,9 +529,10 @@ def fig5_flow_curves(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None = Non
             if law is None:
                 _no_data(ax)
                 continue
-            plot_flow_curve(flow_mean, fits_hb, quantity, law, "none", ax=ax)
+            plot_flow_curve(flow_mean, fits_hb, quantity, law, "none", ax=ax,
+                            quasistatic_mean=quasistatic_mean)
             ax.set_title(LAW_LABELS.get(law, law), fontsize="small")
-    _figure_legend(fig, axes[0, 0])
+    _figure_legend(fig, axes[0, 0], extra=_key_handles(axes.ravel()))
     return fig
 
 
@@ -467,12 +575,13 @@ def plot_master(master: pd.DataFrame, fits_master: pd.DataFrame | None, quantity
     x = _span(data_all["x"]) if len(data_all) else np.array([])
     fit = _row(fits_master, law=law, nearfield=nearfield, scaling=scaling, quantity=quantity)
     if fit is not None and x.size:
-        _fit_line(ax, x, _hb_curve(fit, x), color="k", label="fit")
+        _fit_line(ax, x, _hb_curve(fit, x), color="k", label="fit", zorder=3)
     if experimental is None:
         experimental = quantity == "sigma" and scaling == "G"
     if experimental and x.size:
         offset, k, m = EXPERIMENTAL_MICROGEL
-        ax.plot(x, experimental_master_curve(x), color="0.5", linewidth=1.5, gid="experiment",
+        ax.plot(x, experimental_master_curve(x), color="0.6", linewidth=2.0, gid="experiment",
+                zorder=1.5,
                 label=rf"microgels: ${offset:g}+{k:g}x^{{{m:g}}}$")
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -483,25 +592,42 @@ def plot_master(master: pd.DataFrame, fits_master: pd.DataFrame | None, quantity
 
 
 def fig6_master_curves(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame,
-                       fits_master: pd.DataFrame, statics: pd.DataFrame) -> Figure:
-    """Paper Fig. 6: master curves versus eta_s gdot/G, one row per power law (n = 1.5, 3, 5),
-    columns sigma/sigma_y, N1/sigma_y, -N2/sigma_y, with fits and the experimental line."""
-    return _master_figure(flow_mean, fits_hb, fits_master, statics, "G", None)
+                       fits_master: pd.DataFrame, statics: pd.DataFrame,
+                       quasistatic_mean: pd.DataFrame | None = None) -> Figure:
+    """Paper Fig. 6: master curves versus eta_s gdot/G, one row per law (n = 1.5, 3, 5, then
+    the piecewise law), columns sigma/sigma_y, N1/sigma_y, -N2/sigma_y, with the master fits
+    and, on the sigma panels, the experimental microgel line 1 + 150 x^0.45.
+
+    sigma_y is the quasi-static yield stress of (law, phi) from ``quasistatic_mean`` where it
+    is known, else the resolved free-fit one (:func:`analysis.tables.master_data`); each row's
+    title says which.
+    """
+    return _master_figure(flow_mean, fits_hb, fits_master, statics, "G", None,
+                          quasistatic_mean)
 
 
 def fig7_alt_scaling(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame,
                      fits_master: pd.DataFrame, statics: pd.DataFrame,
-                     law: str = "power1.5") -> Figure:
-    """Paper Fig. 7: the collapse versus eta_s gdot/(gamma_y^2 E*) for one law (n = 1.5)."""
-    return _master_figure(flow_mean, fits_hb, fits_master, statics, "gamma_y", [law])
+                     law: str = "power1.5",
+                     quasistatic_mean: pd.DataFrame | None = None) -> Figure:
+    """Paper Fig. 7: the collapse versus eta_s gdot/(gamma_y^2 E*), gamma_y = sigma_y / G, for
+    one law (n = 1.5), sigma_y as in :func:`fig6_master_curves`."""
+    return _master_figure(flow_mean, fits_hb, fits_master, statics, "gamma_y", [law],
+                          quasistatic_mean)
+
+
+_SOURCE_TITLES = {"quasistatic": r"$\sigma_y$ quasi-static", "free": r"$\sigma_y$ from HB fit",
+                  "mixed": r"$\sigma_y$ quasi-static / HB fit"}
 
 
 def _master_figure(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame, fits_master: pd.DataFrame,
-                   statics: pd.DataFrame, scaling: str, laws: list[str] | None) -> Figure:
-    master = tbl.master_data(flow_mean, fits_hb, statics, scaling) if (
-        len(flow_mean) and len(fits_hb) and len(statics)) else pd.DataFrame()
+                   statics: pd.DataFrame, scaling: str, laws: list[str] | None,
+                   quasistatic_mean: pd.DataFrame | None = None) -> Figure:
+    master = tbl.master_data(flow_mean, fits_hb, statics, scaling, quasistatic_mean) if (
+        len(flow_mean) and len(statics) and (len(fits_hb) or quasistatic_mean is not None)
+    ) else pd.DataFrame()
     if laws is None:
-        laws = _power_laws(flow_mean["law"]) if len(flow_mean) else []
+        laws = _law_order(flow_mean["law"]) if len(flow_mean) else []
     fig, axes = _grid(max(len(laws), 1), 3)
     for i, law in enumerate(laws or [None]):
         for j, quantity in enumerate(tbl.FLOW_QUANTITIES):
@@ -512,7 +638,12 @@ def _master_figure(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame, fits_master: 
                 _no_data(ax)
                 continue
             plot_master(master, fits_master, quantity, law, scaling, ax=ax)
-            ax.set_title(LAW_LABELS.get(law, law), fontsize="small")
+            title = LAW_LABELS.get(law, law)
+            rows = master[(master["law"] == law) & (master["nearfield"] == "none")]
+            if len(rows):
+                source = tbl._combined_source(rows["yield_source"].to_numpy())
+                title = f"{title}, {_SOURCE_TITLES.get(source, source)}"
+            ax.set_title(title, fontsize="small")
     _figure_legend(fig, axes[0, 0])
     return fig
 
@@ -522,40 +653,85 @@ def _master_figure(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame, fits_master: 
 # --------------------------------------------------------------------------------------------
 
 
-def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
-                      ax: Axes | None = None, nearfield: str = "none") -> Axes:
-    """sigma_y (HB yield of sigma, with its 95% interval) versus phi - phi_c per law.
+def _log_ticks(axis: Any) -> None:
+    """Readable ticks on a log axis spanning little more than a decade: 1-2-5 labels in plain
+    numbers (0.05, 0.1, 0.2), no minor labels."""
+    axis.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0), numticks=8))
+    axis.set_major_formatter(ticker.FuncFormatter(lambda v, _pos: f"{v:g}"))
+    axis.set_minor_formatter(ticker.NullFormatter())
 
-    phi_c of each law from :func:`analysis.tables.critical_phi` (the fixed-exponent G fit,
-    else the free one); laws without phi_c are left out.
+
+def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
+                      ax: Axes | None = None, nearfield: str = "none",
+                      quasistatic_mean: pd.DataFrame | None = None) -> Axes:
+    """sigma_y versus phi - phi_c per law, error bars 95% intervals.
+
+    With ``quasistatic_mean``: the quasi-static sigma_y (filled, interval
+    :func:`analysis.tables.held_interval`) and, beside it (hollow, phi - phi_c x 1.04), the
+    free Herschel-Bulkley yield of sigma of the ``nearfield`` curves with its 95% interval.
+    Without: the free-fit values alone (filled). phi_c of each law from
+    :func:`analysis.tables.critical_phi` (the fixed-exponent G fit, else the free one); laws
+    without phi_c are left out.
     """
     ax = _axes(ax)
-    rows = fits_hb[(fits_hb["quantity"] == "sigma") & (fits_hb["nearfield"] == nearfield)]
-    rows = rows[rows["reason"].fillna("") == ""] if "reason" in rows.columns else rows
-    laws = _law_order(rows["law"]) if len(rows) else []
+    rows = fits_hb[(fits_hb["quantity"] == "sigma") & (fits_hb["nearfield"] == nearfield)] if (
+        len(fits_hb)) else fits_hb
+    if len(rows) and "yield_source" in rows.columns:
+        rows = rows[rows["yield_source"] == "free"]
+    if len(rows) and "reason" in rows.columns:
+        rows = rows[[tbl.fit_usable(r) for r in rows["reason"]]]
+    qs = quasistatic_mean if quasistatic_mean is not None and len(quasistatic_mean) else None
+    laws = _law_order((list(rows["law"]) if len(rows) else [])
+                      + (list(qs["law"]) if qs is not None else []))
     styles = _law_styles(laws)
+    drawn_qs = drawn_free = False
     for law in laws:
         phi_c = tbl.critical_phi(fits_statics, law) if len(fits_statics) else float("nan")
         if not np.isfinite(phi_c):
             continue
-        data = rows[rows["law"] == law].sort_values("phi")
-        x = data["phi"].to_numpy(dtype=float) - phi_c
-        y = data["yield"].to_numpy(dtype=float)
-        err = np.nan_to_num(np.abs(data["yield_hi"].to_numpy(dtype=float) - y))
-        _errorbar(ax, x, y, err, label=LAW_LABELS.get(law, law), **styles[law])
+        label = LAW_LABELS.get(law, law)
+        if qs is not None:
+            data = qs[qs["law"] == law].sort_values("phi")
+            y = data["sigma_y"].to_numpy(dtype=float)
+            lo, hi = tbl.held_interval(y, data["sigma_y_err"], data["n_seeds"])
+            drawn = _errorbar(ax, data["phi"].to_numpy(dtype=float) - phi_c, y, hi - y,
+                              label=label, **styles[law])
+            drawn_qs |= drawn is not None
+            label = None if drawn is not None else label
+        data = rows[rows["law"] == law].sort_values("phi") if len(rows) else rows
+        if len(data):
+            x = data["phi"].to_numpy(dtype=float) - phi_c
+            y = data["yield"].to_numpy(dtype=float)
+            err = np.nan_to_num(np.abs(data["yield_hi"].to_numpy(dtype=float) - y))
+            drawn = _errorbar(ax, x * (1.04 if qs is not None else 1.0), y, err, label=label,
+                              hollow=qs is not None, **styles[law])
+            drawn_free |= drawn is not None
     ax.set_xscale("log")
     ax.set_yscale("log")
+    _log_ticks(ax.xaxis)
     ax.set_xlabel(r"$\phi-\phi_c$")
     ax.set_ylabel(r"$\sigma_y/E^*$")
-    _legend(ax)
+    extra = []
+    if drawn_qs:
+        extra.append(Line2D([], [], color="k", marker="o", linestyle="none", markersize=4,
+                            label="quasi-static"))
+    if drawn_qs and drawn_free:
+        extra.append(Line2D([], [], color="k", marker="o", linestyle="none", markersize=4,
+                            markerfacecolor="none", label="HB fit, yield free"))
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles + extra, labels + [h.get_label() for h in extra],
+                  fontsize="x-small", frameon=False)
     _no_data(ax)
     return ax
 
 
-def figS2_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame) -> Figure:
-    """Supplementary figure: sigma_y versus phi - phi_c for each law (one panel)."""
+def figS2_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
+                       quasistatic_mean: pd.DataFrame | None = None) -> Figure:
+    """Supplementary figure: sigma_y versus phi - phi_c for each law (one panel): the
+    quasi-static values with the free-fit ones beside them (:func:`plot_yield_stress`)."""
     fig, axes = _grid(1, 1)
-    plot_yield_stress(fits_hb, fits_statics, ax=axes[0, 0])
+    plot_yield_stress(fits_hb, fits_statics, ax=axes[0, 0], quasistatic_mean=quasistatic_mean)
     return fig
 
 
@@ -576,6 +752,16 @@ FIGURES: Mapping[str, tuple[Any, tuple[str, ...]]] = {
 }
 
 
+#: Figure name -> tables it uses when given (passed by keyword), absent otherwise.
+OPTIONAL_TABLES: Mapping[str, tuple[str, ...]] = {
+    "fig4_nearfield": ("quasistatic_mean",),
+    "fig5_flow_curves": ("quasistatic_mean",),
+    "fig6_master_curves": ("quasistatic_mean",),
+    "fig7_alt_scaling": ("quasistatic_mean",),
+    "figS2_yield_stress": ("quasistatic_mean",),
+}
+
+
 def make_figure(name: str, tables: Mapping[str, pd.DataFrame]) -> Figure:
     """Build the figure ``name`` (a key of :data:`FIGURES`) from the named tables.
 
@@ -584,8 +770,9 @@ def make_figure(name: str, tables: Mapping[str, pd.DataFrame]) -> Figure:
     name
         e.g. ``"fig5_flow_curves"``.
     tables
-        Table name -> DataFrame: statics, flow_mean, fits_statics, fits_hb, fits_master
-        (extra entries are ignored).
+        Table name -> DataFrame: statics, flow_mean, fits_statics, fits_hb, fits_master, and
+        optionally quasistatic_mean (:data:`OPTIONAL_TABLES`; figures are made without it
+        too); extra entries are ignored.
 
     Raises
     ------
@@ -598,4 +785,5 @@ def make_figure(name: str, tables: Mapping[str, pd.DataFrame]) -> Figure:
     missing = [t for t in needed if t not in tables]
     if missing:
         raise KeyError(f"figure {name!r} needs tables {missing}")
-    return function(*(tables[t] for t in needed))
+    optional = {t: tables[t] for t in OPTIONAL_TABLES.get(name, ()) if t in tables}
+    return function(*(tables[t] for t in needed), **optional)

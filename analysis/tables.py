@@ -3,7 +3,8 @@
 Pipeline (the workflow writes each table to CSV with :func:`analysis.io.write_table`; the
 per-run rows come from :mod:`analysis.campaign`)::
 
-    per-run results -> statics.csv, flow.csv -> flow_mean.csv
+    per-run results -> statics.csv, flow.csv, quasistatic.csv
+                    -> flow_mean.csv, quasistatic_mean.csv
                     -> fits_statics.csv, fits_hb.csv -> fits_master.csv -> figures
 
 Labels: ``law`` is ``"power1.5"``, ``"power3"``, ``"power5"`` (``power<n>``: f = (4/3) E* eps^n
@@ -17,23 +18,51 @@ Statistical choices (documented here once):
   the mean used to weight the fits is ``<q>_err = <q>_std / sqrt(n_seeds)``, or, for a single
   seed (or seeds that agree exactly), the block-averaging standard error of the run(s)
   ``sqrt(mean(<q>_sem^2) / n_seeds)``.
+- Quasi-static (zero-rate) means (:func:`quasistatic_mean`), for q in sigma_y, N1_y, N2_y
+  over the n seeds of a (law, phi), with s the standard deviation of the seeds' values
+  (ddof=1) and e_i each run's own standard error of its steady mean::
+
+      <q>_err = sqrt(max(s^2, mean(e_i^2)) / n)
+
+  s^2 / n is the usual estimate of the variance of the mean (s^2 already contains the runs'
+  own noise, so adding mean(e_i^2) as well would count it twice), but the variance of each
+  seed's value is at least e_i^2, so mean(e_i^2) / n is a lower bound that protects against
+  a few seeds agreeing by chance. One seed: e_1. The 95% interval of a quasi-static value
+  (the ``yield_lo``, ``yield_hi`` of a fit whose yield is held at it) is
+  <q> +- 1.96 <q>_err (normal quantile: <q>_err is never below the runs' own errors, each
+  from hundreds of effectively independent steps; :func:`held_interval`).
 - Statics fits (:func:`fits_statics`) use every (phi, seed) point, so that the scatter between
   packings sets the intervals. G spans decades over phi, so G is fitted with relative weights
   (sigma proportional to G, covariance scaled by the residuals); Z and eps unweighted.
 - Flow fits (:func:`fits_hb`, :func:`fits_master`) use the seed means weighted by ``_err`` as
-  absolute standard deviations; runs flagged ``ordered`` are left out.
+  absolute standard deviations; runs flagged ``ordered`` are left out, and so are rates with
+  rate_G = eta_s gdot / G above ``rate_G_max`` where one is given (at high rates the stress
+  saturates, the far-field drag acting on the non-affine motion only).
+- Yield values (``yield_source``): every curve gets a Herschel-Bulkley fit with its yield free
+  (``"free"``); the curves whose near-field drag vanishes at zero rate (nearfield ``"none"``,
+  ``"ehd"``, or sliding friction with mu = 0) also get one with the yield held at the
+  quasi-static value of the same (law, phi) (``"quasistatic"``: sigma_y for sigma, N1_y for
+  N1, -N2_y for -N2). Coulomb friction with mu > 0 persists at zero rate, so those curves
+  keep only free fits. The held yield's standard error is propagated into k and m by
+  refitting at the held value +- its error (:func:`analysis.fits.fit_herschel_bulkley`).
+- Master curves (:func:`master_data`) are normalised by the quasi-static sigma_y of
+  (law, phi) where the zero-rate limit applies and it is known, else by the free-fit sigma_y
+  if that is resolved; a curve with neither is left out.
 - A fit that cannot be made is recorded with NaN values and a ``reason``; ``reason`` is ""
-  for a successful fit.
+  for a successful fit. A fit with a parameter pinned at a bound of the model keeps its
+  values and gets the reason ``"at bound: m = 2 (upper)"`` (:data:`AT_BOUND`).
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from analysis.errors import FitError, InvalidValueError, MissingColumnsError, UnknownLawError
 from analysis.fits import (
@@ -61,8 +90,28 @@ FLOW_QUANTITIES: tuple[str, ...] = ("sigma", "N1", "-N2")
 CURVE_KEYS: tuple[str, ...] = ("law", "nearfield", "mu", "phi")
 #: Isostatic contact number of frictionless spheres, Z_c of the ``Z_iso`` fit.
 Z_ISOSTATIC = 6.0
-#: Fewest points of a Herschel-Bulkley or master-curve fit (three parameters + 1).
+#: Fewest points of a Herschel-Bulkley or master-curve fit (three parameters + 1); the same
+#: guard for fits with a held yield, so that the free and held fits see the same curves.
 MIN_POINTS = 4
+#: Columns of quasistatic.csv (one row per law, phi, seed; zero-rate, athermal shear).
+QUASISTATIC_COLUMNS: tuple[str, ...] = (
+    "law", "phi", "seed", "N", "sigma_y", "sigma_y_err", "N1_y", "N1_y_err", "N2_y",
+    "N2_y_err", "dgamma", "strain_steady", "strain_transient", "n_events", "mean_drop",
+    "stop_reason", "relax",
+)
+#: Columns of quasistatic_mean.csv (one row per law, phi).
+QUASISTATIC_MEAN_COLUMNS: tuple[str, ...] = (
+    "law", "phi", "N", "n_seeds", "sigma_y", "sigma_y_err", "sigma_y_std", "N1_y", "N1_y_err",
+    "N1_y_std", "N2_y", "N2_y_err", "N2_y_std", "dgamma", "strain_steady", "n_events",
+)
+#: Quasi-static columns held as the yield value of each fitted flow quantity, and the sign.
+QUASISTATIC_YIELD: Mapping[str, tuple[str, float]] = MappingProxyType(
+    {"sigma": ("sigma_y", 1.0), "N1": ("N1_y", 1.0), "-N2": ("N2_y", -1.0)}
+)
+#: Values of ``yield_source``.
+YIELD_SOURCES: tuple[str, ...] = ("free", "quasistatic")
+#: Start of the ``reason`` of a fit with a parameter pinned at a bound (values kept).
+AT_BOUND = "at bound"
 
 _PARAMS_STATICS = ("phi_c", "exponent", "prefactor", "Z_c")
 _PARAMS_FLOW = ("yield", "k", "m")
@@ -123,8 +172,49 @@ def _fit_record(result: FitResult | None, params: Sequence[str], reason: str,
     out["n_points"] = result.n_points if result is not None else 0
     out["chi2_red"] = result.chi2_red if result is not None else np.nan
     out["weighted"] = bool(result.weighted) if result is not None else False
-    out["reason"] = reason
+    out["reason"] = reason or (_bound_note(result) if result is not None else "")
     return out
+
+
+def _bound_note(result: FitResult) -> str:
+    """``"at bound: m = 2 (upper)"`` for the parameters of ``result`` pinned at a bound."""
+    if not result.at_bound:
+        return ""
+    parts = [f"{name} = {result.get(name):.3g} ({side})" for name, side in
+             result.at_bound.items()]
+    return f"{AT_BOUND}: " + ", ".join(parts)
+
+
+def fit_usable(reason: Any) -> bool:
+    """Whether a fit row has values to use: a successful fit (empty ``reason``) or one with a
+    parameter pinned at a bound (reason starting with :data:`AT_BOUND`)."""
+    text = "" if reason is None or (isinstance(reason, float) and np.isnan(reason)) else str(
+        reason)
+    return text == "" or text.startswith(AT_BOUND)
+
+
+def zero_rate_limit_applies(nearfield: str, mu: float) -> bool:
+    """Whether the near-field drag of a curve vanishes at zero rate, so that its yield values
+    are the quasi-static ones: no drag, EHD, or sliding friction with mu = 0 (Coulomb
+    friction with mu > 0 does not vanish at zero rate)."""
+    if nearfield in ("none", "ehd"):
+        return True
+    return nearfield == "mu" and float(mu) == 0.0
+
+
+def held_interval(value: Any, err: Any, n_seeds: Any) -> tuple[np.ndarray, np.ndarray]:
+    """95% interval value +- 1.96 err of a quasi-static seed mean.
+
+    ``err`` (:func:`quasistatic_mean`) is never below the runs' own standard errors, each from
+    hundreds of effectively independent steps, so the normal quantile is used: Student's t
+    with n_seeds - 1 degrees of freedom (12.7 for two seeds) would treat it as an estimate
+    from n_seeds numbers alone. Arrays broadcast; NaN where ``err`` or ``n_seeds`` is missing.
+    """
+    value = np.asarray(value, dtype=float)
+    err = np.asarray(err, dtype=float)
+    n = np.asarray(n_seeds, dtype=float)
+    q = np.where(np.isfinite(n) & (n >= 1), stats.norm.ppf(0.975), np.nan)
+    return value - q * err, value + q * err
 
 
 # --------------------------------------------------------------------------------------------
@@ -194,6 +284,86 @@ def flow_mean(flow: pd.DataFrame) -> pd.DataFrame:
                       "sigma_err", "N1_err", "N2_err", "n_seeds", "n_ordered", "ordered",
                       "strain_total"]
     return pd.DataFrame(rows, columns=columns)
+
+
+def _seed_mean_error(values: np.ndarray, errors: np.ndarray) -> tuple[float, float, float]:
+    """(mean, std, err) of one quasi-static quantity over seeds (module docstring).
+
+    NaN values are left out; NaN run errors are left out of mean(e_i^2).
+    """
+    finite = np.isfinite(values)
+    values, errors = values[finite], errors[finite]
+    n = values.size
+    if n == 0:
+        return np.nan, np.nan, np.nan
+    std = float(values.std(ddof=1)) if n > 1 else np.nan
+    known = errors[np.isfinite(errors)]
+    own = float(np.mean(known**2)) if known.size else np.nan
+    if n == 1:
+        return float(values[0]), std, float(np.sqrt(own))
+    between = std**2
+    variance = between if not np.isfinite(own) else max(between, own)
+    return float(values.mean()), std, float(np.sqrt(variance / n))
+
+
+def quasistatic_mean(qs: pd.DataFrame) -> pd.DataFrame:
+    """Mean over seeds of the quasi-static (zero-rate) shear results per (law, phi).
+
+    Parameters
+    ----------
+    qs
+        quasistatic.csv: one row per (law, phi, seed) with the steady means sigma_y, N1_y,
+        N2_y (N2 = sigma_yy - sigma_zz) of a strain-controlled athermal quasi-static run and
+        their standard errors ``_err`` (E*); see :data:`QUASISTATIC_COLUMNS`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`QUASISTATIC_MEAN_COLUMNS`: law, phi, N, n_seeds (seeds with a finite sigma_y),
+        for q in sigma_y, N1_y, N2_y: the mean, ``q_err`` (standard error of the mean,
+        sqrt(max(s^2, mean(e_i^2)) / n), module docstring) and ``q_std`` (ddof=1, NaN for one
+        seed); dgamma (the largest strain step of the seeds), strain_steady (mean length of
+        the steady windows), n_events (stress drops, summed over seeds). Stresses in E*.
+
+    Raises
+    ------
+    MissingColumnsError
+        A column the means need is missing.
+    InvalidValueError
+        The seeds of a (law, phi) have different N.
+    """
+    require_columns(qs, ("law", "phi", "N", "sigma_y", "sigma_y_err", "N1_y", "N1_y_err",
+                         "N2_y", "N2_y_err", "dgamma", "strain_steady", "n_events"),
+                    "quasistatic")
+    rows = []
+    for (law, phi), group in qs.groupby(["law", "phi"], sort=True):
+        sizes = np.unique(group["N"].to_numpy())
+        if sizes.size != 1:
+            raise InvalidValueError(f"N of law={law}, phi={phi}", sizes.tolist(),
+                                    "one system size per seed mean")
+        row: dict[str, Any] = {"law": law, "phi": phi, "N": int(sizes[0]),
+                               "n_seeds": int(np.isfinite(group["sigma_y"].to_numpy(
+                                   dtype=float)).sum())}
+        for q in ("sigma_y", "N1_y", "N2_y"):
+            mean, std, err = _seed_mean_error(group[q].to_numpy(dtype=float),
+                                              group[f"{q}_err"].to_numpy(dtype=float))
+            row |= {q: mean, f"{q}_err": err, f"{q}_std": std}
+        row["dgamma"] = float(group["dgamma"].max())
+        row["strain_steady"] = float(group["strain_steady"].mean())
+        row["n_events"] = int(np.nansum(group["n_events"].to_numpy(dtype=float)))
+        rows.append(row)
+    return pd.DataFrame(rows, columns=list(QUASISTATIC_MEAN_COLUMNS))
+
+
+def _quasistatic_lookup(quasistatic_mean: pd.DataFrame | None) -> dict[tuple, pd.Series]:
+    """(law, rounded phi) -> row of quasistatic_mean.csv; empty for None."""
+    if quasistatic_mean is None or quasistatic_mean.empty:
+        return {}
+    require_columns(quasistatic_mean, ("law", "phi", "n_seeds", "sigma_y", "sigma_y_err",
+                                       "N1_y", "N1_y_err", "N2_y", "N2_y_err"),
+                    "quasistatic_mean")
+    return {(str(r["law"]), float(_phi_key(r["phi"]))): r
+            for _, r in quasistatic_mean.iterrows()}
 
 
 # --------------------------------------------------------------------------------------------
@@ -308,14 +478,33 @@ def critical_phi(fits: pd.DataFrame, law: str) -> float:
 # --------------------------------------------------------------------------------------------
 
 
-def _curve_points(group: pd.DataFrame, quantity: str) -> tuple[np.ndarray, ...]:
-    """(x, y, err) of the non-ordered, finite points of one curve, sorted by rate."""
+def _curve_points(group: pd.DataFrame, quantity: str,
+                  rate_G_max: float | None = None) -> tuple[np.ndarray, ...]:
+    """(x, y, err) of the non-ordered, finite points of one curve with rate_G <= rate_G_max
+    (all rates for None), sorted by rate."""
     usable = group[~group["ordered"].astype(bool)].sort_values("rate_Estar")
+    if rate_G_max is not None:
+        usable = usable[~(usable["rate_G"].to_numpy(dtype=float) > rate_G_max)]
     x = usable["rate_Estar"].to_numpy(dtype=float)
     y = _quantity_values(usable, quantity)
     err = _quantity_values(usable, quantity, "_err")
     keep = np.isfinite(x) & np.isfinite(y) & (x > 0)
     return x[keep], y[keep], err[keep]
+
+
+def _check_rate_G_max(rate_G_max: float | None, frame: pd.DataFrame, what: str) -> None:
+    if rate_G_max is None:
+        return
+    if not (np.isfinite(rate_G_max) and rate_G_max > 0):
+        raise InvalidValueError("rate_G_max", rate_G_max, "must be positive and finite, or None")
+    require_columns(frame, ("rate_G",), what)
+
+
+def _n_rate_cut(group: pd.DataFrame, rate_G_max: float | None) -> int:
+    """Rates of a curve above rate_G_max (left out of its fits)."""
+    if rate_G_max is None:
+        return 0
+    return int(np.sum(group["rate_G"].to_numpy(dtype=float) > rate_G_max))
 
 
 def _weighted_fit(fit: Any, x: np.ndarray, y: np.ndarray, err: np.ndarray,
@@ -332,30 +521,96 @@ def _require_points(x: np.ndarray, y: np.ndarray, min_points: int) -> None:
         raise FitError(f"{int(np.sum(y > 0))} positive values (need {min_points})")
 
 
-def fits_hb(flow_mean: pd.DataFrame, min_points: int = MIN_POINTS) -> pd.DataFrame:
+def _held_fit(x: np.ndarray, y: np.ndarray, err: np.ndarray, held: pd.Series | None,
+              quantity: str, min_points: int) -> dict[str, Any]:
+    """Record of the Herschel-Bulkley fit of one curve with its yield held at the
+    quasi-static value ``held`` (a quasistatic_mean row, None if there is none)."""
+    column, sign = QUASISTATIC_YIELD[quantity]
+    value = err_y = n_seeds = np.nan
+    if held is not None:
+        value = sign * float(held[column])
+        err_y = float(held[f"{column}_err"])
+        n_seeds = float(held["n_seeds"])
+    result = None
+    reason = ""
+    try:
+        if not np.isfinite(value):
+            raise FitError(f"no quasi-static {column} for this (law, phi)")
+        _require_points(x, y, min_points)
+        propagated = err_y if np.isfinite(err_y) else None
+        result = _weighted_fit(fit_herschel_bulkley, x, y, err, yield_fixed=value,
+                               yield_fixed_err=propagated)
+        if propagated is None:
+            reason = f"quasi-static {column}_err unknown: not propagated"
+    except FitError as error:
+        reason = str(error)
+    record = _fit_record(result, _PARAMS_FLOW, reason, stderr=True)
+    lo, hi = held_interval(value, err_y, n_seeds)
+    record |= {"yield": value, "yield_lo": float(lo), "yield_hi": float(hi),
+               "yield_stderr": err_y}
+    return record
+
+
+def fits_hb(
+    flow_mean: pd.DataFrame,
+    quasistatic_mean: pd.DataFrame | None = None,
+    rate_G_max: float | None = None,
+    min_points: int = MIN_POINTS,
+) -> pd.DataFrame:
     """Herschel-Bulkley fits q = yield + k (eta_s gdot / E*)^m of each flow curve.
 
-    One row per (law, nearfield, mu, phi) and quantity q in sigma, N1, -N2, fitted to the seed
-    means over rate_Estar, weighted by ``<q>_err`` (unweighted if any is missing), leaving out
-    rates where a seed ordered. Curves with fewer than ``min_points`` usable (finite) points or
-    fewer than ``min_points`` positive values (the model is positive), or whose fit fails, get
-    NaN parameters and a ``reason``.
+    Per (law, nearfield, mu, phi) and quantity q in sigma, N1, -N2, fitted to the seed means
+    over rate_Estar, weighted by ``<q>_err`` (unweighted if any is missing), leaving out rates
+    where a seed ordered and rates with rate_G = eta_s gdot / G above ``rate_G_max``:
+
+    - ``yield_source="free"``: yield, k and m free (every curve);
+    - ``yield_source="quasistatic"`` (only with ``quasistatic_mean``, and only for curves
+      whose near-field drag vanishes at zero rate, see :func:`zero_rate_limit_applies`):
+      the yield held at the quasi-static value of the same (law, phi) (sigma_y, N1_y or
+      -N2_y), k and m fitted, the held value's standard error propagated into them
+      (:func:`analysis.fits.fit_herschel_bulkley`); yield_lo, yield_hi are the held value's
+      own 95% interval (:func:`held_interval`) and yield_stderr its standard error.
+
+    Curves with fewer than ``min_points`` usable (finite) points or fewer than ``min_points``
+    positive values (the model is positive), whose fit fails, or (held fits) without a
+    quasi-static value, get NaN parameters and a ``reason``; a parameter pinned at a bound is
+    noted in ``reason`` with the values kept (module docstring).
+
+    Parameters
+    ----------
+    flow_mean
+        :func:`flow_mean`.
+    quasistatic_mean
+        :func:`quasistatic_mean`, or None for free fits only.
+    rate_G_max
+        Largest eta_s gdot / G fitted; None keeps every rate.
+    min_points
+        Fewest usable points of a fit (free and held alike).
 
     Returns
     -------
     pandas.DataFrame
-        law, nearfield, mu, phi, quantity, yield, yield_lo, yield_hi, k, k_lo, k_hi, m, m_lo,
-        m_hi, n_points, n_ordered (rates left out), chi2_red, weighted, reason, yield_stderr,
-        k_stderr, m_stderr. Units: yield in E*, k in E* (eta_s/E*)^m.
+        law, nearfield, mu, phi, quantity, yield_source, yield, yield_lo, yield_hi, k, k_lo,
+        k_hi, m, m_lo, m_hi, n_points, n_ordered (rates left out as ordered), n_rate_cut
+        (rates left out above rate_G_max), chi2_red, weighted, reason, yield_stderr,
+        k_stderr, m_stderr. Units: yield in E*, k in E* (eta_s/E*)^m. Rows sorted by curve and
+        quantity, the free fit first.
     """
     require_columns(flow_mean, ("law", "nearfield", "mu", "phi", "rate_Estar", "ordered",
                                 "sigma", "N1", "N2", "sigma_err", "N1_err", "N2_err"),
                     "flow_mean")
+    _check_rate_G_max(rate_G_max, flow_mean, "flow_mean")
+    lookup = _quasistatic_lookup(quasistatic_mean)
     rows = []
     for key, group in flow_mean.groupby(list(CURVE_KEYS), sort=True):
-        n_ordered = int(group["ordered"].astype(bool).sum())
+        curve = dict(zip(CURVE_KEYS, key, strict=True))
+        counts = {"n_ordered": int(group["ordered"].astype(bool).sum()),
+                  "n_rate_cut": _n_rate_cut(group, rate_G_max)}
+        held = lookup.get((str(curve["law"]), float(_phi_key(curve["phi"]))))
+        anchored = quasistatic_mean is not None and zero_rate_limit_applies(
+            str(curve["nearfield"]), float(curve["mu"]))
         for quantity in FLOW_QUANTITIES:
-            x, y, err = _curve_points(group, quantity)
+            x, y, err = _curve_points(group, quantity, rate_G_max)
             result = None
             reason = ""
             try:
@@ -363,14 +618,15 @@ def fits_hb(flow_mean: pd.DataFrame, min_points: int = MIN_POINTS) -> pd.DataFra
                 result = _weighted_fit(fit_herschel_bulkley, x, y, err)
             except FitError as error:
                 reason = str(error)
-            row = dict(zip(CURVE_KEYS, key, strict=True)) | {"quantity": quantity}
-            row |= _fit_record(result, _PARAMS_FLOW, reason, stderr=True)
-            row["n_ordered"] = n_ordered
-            rows.append(row)
-    columns = [*CURVE_KEYS, "quantity"]
+            row = curve | {"quantity": quantity, "yield_source": "free"}
+            rows.append(row | _fit_record(result, _PARAMS_FLOW, reason, stderr=True) | counts)
+            if anchored:
+                row = curve | {"quantity": quantity, "yield_source": "quasistatic"}
+                rows.append(row | _held_fit(x, y, err, held, quantity, min_points) | counts)
+    columns = [*CURVE_KEYS, "quantity", "yield_source"]
     for name in _PARAMS_FLOW:
         columns += [name, f"{name}_lo", f"{name}_hi"]
-    columns += ["n_points", "n_ordered", "chi2_red", "weighted", "reason"]
+    columns += ["n_points", "n_ordered", "n_rate_cut", "chi2_red", "weighted", "reason"]
     columns += [f"{name}_stderr" for name in _PARAMS_FLOW]
     return pd.DataFrame(rows, columns=columns)
 
@@ -383,55 +639,90 @@ def fits_hb(flow_mean: pd.DataFrame, min_points: int = MIN_POINTS) -> pd.DataFra
 SCALINGS: tuple[str, ...] = ("G", "gamma_y")
 
 
+def _free_yields(fits_hb: pd.DataFrame | None) -> pd.DataFrame:
+    """Resolved free-fit yield stresses of sigma: CURVE_KEYS, phi_key, sigma_y, sigma_y_err.
+
+    Resolved: finite, positive, and with a 95% interval above zero (``yield_lo`` > 0).
+    """
+    if fits_hb is None or not {*CURVE_KEYS, "quantity", "yield"} <= set(fits_hb.columns):
+        return pd.DataFrame(columns=["law", "nearfield", "mu", "sigma_y_free",
+                                     "sigma_y_free_err", "phi_key"])
+    rows = fits_hb[fits_hb["quantity"] == "sigma"]
+    if "yield_source" in rows.columns:
+        rows = rows[rows["yield_source"] == "free"]
+    value = rows["yield"].to_numpy(dtype=float)
+    lower = rows["yield_lo"].to_numpy(dtype=float) if "yield_lo" in rows.columns else value
+    err = (rows["yield_stderr"].to_numpy(dtype=float) if "yield_stderr" in rows.columns
+           else np.zeros(len(rows)))
+    out = rows[list(CURVE_KEYS)].copy()
+    out["sigma_y_free"] = value
+    out["sigma_y_free_err"] = np.nan_to_num(err, nan=0.0)
+    out = out[np.isfinite(value) & (value > 0) & (lower > 0)]
+    out["phi_key"] = _phi_key(out["phi"])
+    return out.drop(columns="phi")
+
+
 def master_data(
     flow_mean: pd.DataFrame,
     fits_hb: pd.DataFrame,
     statics: pd.DataFrame,
     scaling: str = "G",
+    quasistatic_mean: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """Flow curves in reduced units, in long format (one row per rate and quantity).
 
-    With G the seed-mean modulus of (law, phi) and sigma_y the Herschel-Bulkley yield stress
-    of sigma of (law, nearfield, mu, phi), and eta_s = E* = 1:
+    With G the seed-mean modulus of (law, phi), sigma_y the yield stress of the curve and
+    eta_s = E* = 1:
 
     - ``scaling="G"``: x = eta_s gdot / G;
     - ``scaling="gamma_y"``: x = eta_s gdot / (gamma_y^2 E*), gamma_y = sigma_y / G;
     - y = q / sigma_y for q in sigma, N1, -N2, with
-      y_err = sqrt(q_err^2 + (q s_y / sigma_y)^2) / sigma_y, s_y the standard error of sigma_y
-      (``yield_stderr`` of the Herschel-Bulkley fit), so that the uncertainty of the
-      normalisation enters the master-curve weights (treated as independent between rates).
+      y_err = sqrt(q_err^2 + (q s_y / sigma_y)^2) / sigma_y, s_y the standard error of sigma_y,
+      so that the uncertainty of the normalisation enters the master-curve weights (treated
+      as independent between rates).
 
-    Curves without a G, or whose sigma_y is not resolved (its 95% interval reaches down to
-    zero or below: the rates do not reach the yield plateau), are left out, since dividing
-    by an unresolved yield stress would put them anywhere.
+    sigma_y (``yield_source``): the quasi-static sigma_y of (law, phi) from
+    ``quasistatic_mean`` (``"quasistatic"``, s_y = sigma_y_err) for curves whose near-field
+    drag vanishes at zero rate (:func:`zero_rate_limit_applies`) when it is known and
+    positive; otherwise the free Herschel-Bulkley yield of sigma of the curve (``"free"``,
+    s_y = yield_stderr) if it is resolved (its 95% interval lies above zero). Curves without
+    a G, or with neither yield stress, are left out, since dividing by an unresolved yield
+    stress would put them anywhere.
 
     Returns
     -------
     pandas.DataFrame
-        law, nearfield, mu, phi, rate_Estar, G, sigma_y, gamma_y, scaling, x, quantity, y,
-        y_err, ordered.
+        law, nearfield, mu, phi, rate_Estar, rate_G, G, sigma_y, sigma_y_err, gamma_y,
+        yield_source, scaling, x, quantity, y, y_err, ordered.
     """
     if scaling not in SCALINGS:
         raise InvalidValueError("scaling", scaling, f"one of {SCALINGS}")
-    columns = [*CURVE_KEYS, "rate_Estar", "G", "sigma_y", "gamma_y", "scaling", "x",
-               "quantity", "y", "y_err", "ordered"]
+    columns = [*CURVE_KEYS, "rate_Estar", "rate_G", "G", "sigma_y", "sigma_y_err", "gamma_y",
+               "yield_source", "scaling", "x", "quantity", "y", "y_err", "ordered"]
     moduli = statics_mean(statics)[["law", "phi", "G"]].copy()
     moduli["phi_key"] = _phi_key(moduli["phi"])
-    yield_err = "yield_stderr" if "yield_stderr" in fits_hb.columns else None
-    lower = "yield_lo" if "yield_lo" in fits_hb.columns else "yield"
-    picked = [*CURVE_KEYS, "yield"] + ([yield_err] if yield_err else [])
-    picked += [lower] if lower not in picked else []
-    yields = fits_hb[fits_hb["quantity"] == "sigma"][picked].copy()
-    resolved = np.isfinite(yields["yield"]) & (yields["yield"] > 0) & (yields[lower] > 0)
-    yields = yields[resolved].drop(columns=[lower] if lower != "yield" else [])
-    yields = yields.rename(columns={"yield": "sigma_y", "yield_stderr": "sigma_y_err"})
-    if yield_err is None:
-        yields["sigma_y_err"] = 0.0
-    yields["sigma_y_err"] = yields["sigma_y_err"].fillna(0.0)
-    yields["phi_key"] = _phi_key(yields["phi"])
     flow = flow_mean.copy()
+    if "rate_G" not in flow.columns:
+        flow["rate_G"] = np.nan
     flow["phi_key"] = _phi_key(flow["phi"])
-    merged = flow.merge(yields.drop(columns="phi"), on=["law", "nearfield", "mu", "phi_key"])
+    merged = flow.merge(_free_yields(fits_hb), on=["law", "nearfield", "mu", "phi_key"],
+                        how="left")
+    lookup = _quasistatic_lookup(quasistatic_mean)
+    qs_value = np.full(len(merged), np.nan)
+    qs_err = np.full(len(merged), np.nan)
+    for i, (law, nearfield, mu, phi_key) in enumerate(zip(
+            merged["law"], merged["nearfield"], merged["mu"], merged["phi_key"], strict=True)):
+        held = lookup.get((str(law), float(phi_key)))
+        if held is not None and zero_rate_limit_applies(str(nearfield), float(mu)):
+            qs_value[i] = float(held["sigma_y"])
+            qs_err[i] = float(held["sigma_y_err"])
+    use_qs = np.isfinite(qs_value) & (qs_value > 0)
+    free = merged["sigma_y_free"].to_numpy(dtype=float)
+    merged["sigma_y"] = np.where(use_qs, qs_value, free)
+    merged["sigma_y_err"] = np.nan_to_num(np.where(
+        use_qs, qs_err, merged["sigma_y_free_err"].to_numpy(dtype=float)), nan=0.0)
+    merged["yield_source"] = np.where(use_qs, "quasistatic", "free")
+    merged = merged[np.isfinite(merged["sigma_y"]) & (merged["sigma_y"] > 0)]
     merged = merged.merge(moduli.drop(columns="phi"), on=["law", "phi_key"])
     merged = merged[np.isfinite(merged["G"]) & (merged["G"] > 0)]
     if merged.empty:
@@ -444,8 +735,7 @@ def master_data(
     merged["scaling"] = scaling
     parts = []
     for quantity in FLOW_QUANTITIES:
-        part = merged[[*CURVE_KEYS, "rate_Estar", "G", "sigma_y", "gamma_y", "scaling", "x",
-                       "ordered"]].copy()
+        part = merged[[c for c in columns if c in merged.columns]].copy()
         part["quantity"] = quantity
         sigma_y = merged["sigma_y"].to_numpy()
         value = _quantity_values(merged, quantity)
@@ -458,29 +748,54 @@ def master_data(
     return out.sort_values([*CURVE_KEYS, "quantity", "x"], kind="stable").reset_index(drop=True)
 
 
+def _combined_source(sources: np.ndarray) -> str:
+    """``"quasistatic"`` or ``"free"`` when every curve of a fit used it, else ``"mixed"``."""
+    found = set(sources.tolist())
+    return found.pop() if len(found) == 1 else "mixed"
+
+
 def fits_master(
     flow_mean: pd.DataFrame,
     fits_hb: pd.DataFrame,
     statics: pd.DataFrame,
+    quasistatic_mean: pd.DataFrame | None = None,
+    rate_G_max: float | None = None,
     min_points: int = MIN_POINTS,
 ) -> pd.DataFrame:
     """Master-curve fits over all phi of a (law, nearfield, mu), per scaling and quantity.
 
-    q / sigma_y = yield + k x^m with x from :func:`master_data`; for sigma the offset ``yield``
-    is fixed at 1 (sigma/sigma_y -> 1 as gdot -> 0), for N1 and -N2 it is free (the reduced
-    normal-stress yield values N1y~, -N2y~). Points are weighted by y_err; ordered ones are
-    left out.
+    q / sigma_y = yield + k x^m with x and sigma_y from :func:`master_data` (the quasi-static
+    sigma_y where it applies and is known, else the resolved free-fit one). For sigma the
+    offset ``yield`` is held at 1 (sigma/sigma_y -> 1 as gdot -> 0, exactly so with the
+    quasi-static sigma_y); for N1 and -N2 it is free (the reduced normal-stress yield values
+    N1y~, -N2y~, to compare with the quasi-static N1_y/sigma_y and -N2_y/sigma_y; these vary
+    with phi, so no single one of them is held). Points are weighted by y_err; ordered ones
+    and those with rate_G = eta_s gdot / G above ``rate_G_max`` are left out.
+
+    Parameters
+    ----------
+    flow_mean, fits_hb, statics
+        :func:`flow_mean`, :func:`fits_hb`, statics.csv (for G).
+    quasistatic_mean
+        :func:`quasistatic_mean`, or None (then every curve is normalised by its free fit).
+    rate_G_max
+        Largest eta_s gdot / G fitted; None keeps every rate.
+    min_points
+        Fewest usable points of a fit.
 
     Returns
     -------
     pandas.DataFrame
-        law, nearfield, mu, scaling, quantity, yield, yield_lo, yield_hi (NaN intervals when
-        fixed), k, k_lo, k_hi, m, m_lo, m_hi, n_points, n_phi, chi2_red, weighted, reason.
+        law, nearfield, mu, scaling, quantity, yield_source (``"quasistatic"``, ``"free"``,
+        or ``"mixed"`` when the curves of one fit used different ones), yield, yield_lo,
+        yield_hi (NaN intervals when held), k, k_lo, k_hi, m, m_lo, m_hi, n_points, n_phi,
+        n_rate_cut, chi2_red, weighted, reason.
     """
+    _check_rate_G_max(rate_G_max, flow_mean, "flow_mean")
     rows = []
     keys = ["law", "nearfield", "mu"]
     for scaling in SCALINGS:
-        data = master_data(flow_mean, fits_hb, statics, scaling)
+        data = master_data(flow_mean, fits_hb, statics, scaling, quasistatic_mean)
         data = data[~data["ordered"].astype(bool)]
         for key, group in data.groupby([*keys, "quantity"], sort=True):
             quantity = key[-1]
@@ -488,7 +803,10 @@ def fits_master(
             y = group["y"].to_numpy(dtype=float)
             err = group["y_err"].to_numpy(dtype=float)
             keep = np.isfinite(x) & np.isfinite(y) & (x > 0)
-            x, y, err = x[keep], y[keep], err[keep]
+            fast = np.zeros(len(group), dtype=bool)
+            if rate_G_max is not None:
+                fast = group["rate_G"].to_numpy(dtype=float) > rate_G_max
+            x, y, err = x[keep & ~fast], y[keep & ~fast], err[keep & ~fast]
             result = None
             reason = ""
             try:
@@ -500,12 +818,17 @@ def fits_master(
             record = _fit_record(result, ("offset", "k", "m"), reason)
             for suffix in ("", "_lo", "_hi"):
                 record[f"yield{suffix}"] = record.pop(f"offset{suffix}")
+            if result is not None and "offset" in result.at_bound:
+                record["reason"] = record["reason"].replace("offset", "yield")
             row = dict(zip([*keys, "quantity"], key, strict=True)) | {"scaling": scaling}
+            row["yield_source"] = _combined_source(group["yield_source"].to_numpy())
             row |= record
-            row["n_phi"] = int(np.unique(group["phi"].to_numpy()[keep]).size)
+            used = keep & ~fast
+            row["n_phi"] = int(np.unique(group["phi"].to_numpy()[used]).size)
+            row["n_rate_cut"] = int(np.sum(fast))
             rows.append(row)
-    columns = [*keys, "scaling", "quantity"]
+    columns = [*keys, "scaling", "quantity", "yield_source"]
     for name in _PARAMS_FLOW:
         columns += [name, f"{name}_lo", f"{name}_hi"]
-    columns += ["n_points", "n_phi", "chi2_red", "weighted", "reason"]
+    columns += ["n_points", "n_phi", "n_rate_cut", "chi2_red", "weighted", "reason"]
     return pd.DataFrame(rows, columns=columns)

@@ -23,13 +23,25 @@ statics:
   nsteps: 3
   rattler_contacts: 4        # fewer contacts: a rattler (removed recursively)
 
+quasistatic:                 # zero-rate limit: the yield stress sigma_y of every (law, phi, seed)
+  dgamma: 1.0e-3             # strain per affine step
+  relax: fire                # relaxation after each step: fire, cg or overdamped (steepest descent)
+  ftol_rel: 1.0e-4           # net-force tolerance relative to the mean contact force
+  strain_max: 3              # stop here at the latest ...
+  strain_steady_min: 0.5     # ... or once the steady window is this long and
+  precision: 0.1             # the error of its mean is at most 10% of it
+  strain_window: null        # null: window from the detected end of the start-up transient
+  strain_restart: 0.25       # strain between checkpoints and stop-rule checks
+
 shear:
   rate_units: G              # rates below are eta_s*gdot/G, G from the statics
-  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]
-  strain_total: 5            # paper: 100
-  strain_steady: 3           # average over the last 3 strain units (paper: 80)
+  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4]  # the zero-rate end is the quasi-static run
+  strain_max: 5              # stop here at the latest (paper: 100) ...
+  strain_steady_min: 2       # ... or once the steady window is this long and
+  precision: 0.02            # the error of its mean is at most 2% of it
+  strain_window: null        # null: window from the detected transient; 3: the last 3 strain units
   strain_sample: 0.02        # strain between two stress samples
-  strain_restart: 1.0        # strain between two checkpoints
+  strain_restart: 0.5        # strain between checkpoints and stop-rule checks
   dt_safety: 0.5             # time step / stability bound of the contacts
   strain_step_max: 1.0e-3    # and at most this strain per step
   fphi: 0.01                 # hindered-settling factor of the far-field drag
@@ -43,3 +55,6 @@ nearfield:                   # Fig. 4: near-field drag on/off, piecewise law
 
 ordering:
   threshold: 0.15            # layering score S(k_y)/N (disordered: ~3/N) above which a run is kept out of the fits
+
+fits:
+  hb_rate_G_max: null        # highest eta_s*gdot/G of the HB and master-curve fits (null: all)

@@ -21,14 +21,28 @@ statics:
   nsteps: 4
   rattler_contacts: 4
 
+quasistatic:
+  # the zero-rate end of every flow curve: the yield stress sigma_y, measured directly
+  # instead of by shearing down to eta_s*gdot/G = 1e-7 (90% of the old campaign's hours)
+  dgamma: 5.0e-4
+  relax: fire
+  ftol_rel: 1.0e-4
+  strain_max: 5
+  strain_steady_min: 1
+  precision: 0.02
+  strain_window: null
+  strain_restart: 0.1
+
 shear:
-  # rates in units of G: every law and phi then reaches its yield plateau at the same
-  # eta_s*gdot/G (stress within ~10% of it at 1e-7, MODEL.md); in units of E* these span
-  # about 1e-12 (n = 5, phi = 0.70) to 1e-2 (piecewise, phi = 0.90)
+  # rates in units of G: every law and phi then approaches its yield stress alike; the
+  # quasi-static runs give the plateau, so the rates stop at 1e-5, where the stress is
+  # about twice sigma_y (MODEL.md) and the Herschel-Bulkley power law is resolved
   rate_units: G
-  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7]
-  strain_total: 100
-  strain_steady: 80
+  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]
+  strain_max: 100            # the paper's strain, now the most a run may take
+  strain_steady_min: 10
+  precision: 0.01
+  strain_window: null
   strain_sample: 0.05
   strain_restart: 5.0
   dt_safety: 0.5
@@ -44,3 +58,6 @@ nearfield:
 
 ordering:
   threshold: 0.05            # S(k_y)/N of a disordered packing is ~1/N
+
+fits:
+  hb_rate_G_max: null

@@ -98,6 +98,43 @@ def test_herschel_bulkley_fixed_yield(rng):
     assert np.isnan(result.interval("yield")[0])
 
 
+def test_herschel_bulkley_held_yield_error_is_propagated(rng):
+    """Refits at the held yield +- its error widen the k and m intervals (cov + (D/2)(D/2)^T),
+    and the intervals still hold the truth."""
+    rate = np.logspace(-6, -1, 6)
+    y_true = 0.02 + 0.5 * rate**0.45
+    sd = 0.02 * y_true
+    y = y_true + rng.normal(0.0, sd)
+    exact = fit_herschel_bulkley(rate, y, sd, yield_fixed=0.02)
+    assert fit_herschel_bulkley(rate, y, sd, yield_fixed=0.02, yield_fixed_err=0.0).cov == (
+        pytest.approx(exact.cov))
+    widths = [np.diff(exact.ci95, axis=1).ravel()]
+    for err in (0.001, 0.004):
+        held = fit_herschel_bulkley(rate, y, sd, yield_fixed=0.02, yield_fixed_err=err)
+        assert held.fixed == {"yield": 0.02} and held.fixed_err == {"yield": err}
+        assert held.as_dict()["yield_stderr"] == err
+        np.testing.assert_allclose(held.params, exact.params)
+        assert_covers(held, {"k": 0.5, "m": 0.45})
+        widths.append(np.diff(held.ci95, axis=1).ravel())
+    assert np.all(widths[1] > widths[0]) and np.all(widths[2] > widths[1])
+    with pytest.raises(InvalidValueError):
+        fit_herschel_bulkley(rate, y, sd, yield_fixed_err=0.001)
+    with pytest.raises(InvalidValueError):
+        fit_herschel_bulkley(rate, y, sd, yield_fixed=0.02, yield_fixed_err=np.nan)
+
+
+def test_parameters_at_bounds(rng):
+    rate = np.logspace(-6, -1, 7)
+    steep = 0.1 + 5.0 * rate**2.5  # m beyond its upper bound 2
+    assert dict(fit_herschel_bulkley(rate, steep, 0.02 * steep).at_bound) == {"m": "upper"}
+    below = 0.3 * rate**0.8 - 2e-6  # the unconstrained yield would be negative
+    result = fit_herschel_bulkley(rate, below, 0.01 * np.abs(below) + 1e-7)
+    assert dict(result.at_bound) == {"yield": "lower"}
+    assert result.as_dict()["at_bound"] == "yield"
+    y = 0.02 + 0.5 * rate**0.45
+    assert not fit_herschel_bulkley(rate, y * (1 + 0.02 * rng.normal(size=7)), 0.02 * y).at_bound
+
+
 @pytest.mark.parametrize(("offset", "k", "m"), [(1.0, 150.0, 0.45), (1.0, 40.0, 0.6)])
 def test_master_curve_fixed_offset(rng, offset, k, m):
     x = np.logspace(-7, -2, 12)

@@ -11,26 +11,49 @@ import pytest
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.mathtext import MathTextParser
-from synthetic_campaign import PHIS
+from synthetic_campaign import LAWS, PHIS, make_quasistatic
 
 from analysis import plots, tables
+
+TABLES = ("statics", "flow_mean", "fits_statics", "fits_hb", "fits_master")
 
 
 @pytest.fixture(scope="module")
 def campaign(statics, flow) -> SimpleNamespace:
+    """The synthetic campaign's tables with its quasi-static yields."""
     mean = tables.flow_mean(flow)
-    hb = tables.fits_hb(mean)
+    qs = tables.quasistatic_mean(make_quasistatic())
+    hb = tables.fits_hb(mean, qs)
     return SimpleNamespace(
         statics=statics,
         flow_mean=mean,
         fits_statics=tables.fits_statics(statics),
         fits_hb=hb,
-        fits_master=tables.fits_master(mean, hb, statics),
+        fits_master=tables.fits_master(mean, hb, statics, qs),
+        quasistatic_mean=qs,
     )
 
 
-def fits(ax: Axes) -> int:
-    return sum(1 for line in ax.lines if line.get_gid() == "fit")
+@pytest.fixture(scope="module")
+def legacy(campaign) -> SimpleNamespace:
+    """The same campaign without quasi-static runs (free yields only), as old callers pass."""
+    hb = tables.fits_hb(campaign.flow_mean)
+    return SimpleNamespace(
+        statics=campaign.statics,
+        flow_mean=campaign.flow_mean,
+        fits_statics=campaign.fits_statics,
+        fits_hb=hb,
+        fits_master=tables.fits_master(campaign.flow_mean, hb, campaign.statics),
+    )
+
+
+def fits(ax: Axes, linestyle: str | None = None) -> int:
+    return sum(1 for line in ax.lines if line.get_gid() == "fit"
+               and (linestyle is None or line.get_linestyle() == linestyle))
+
+
+def marks(ax: Axes) -> int:
+    return sum(1 for line in ax.lines if line.get_gid() == "quasistatic")
 
 
 def experiments(ax: Axes) -> int:
@@ -62,53 +85,102 @@ def test_fig3_contacts(campaign):
 
 
 def test_fig4_nearfield(campaign):
-    fig = plots.fig4_nearfield(campaign.flow_mean, campaign.fits_hb)
+    fig = plots.fig4_nearfield(campaign.flow_mean, campaign.fits_hb,
+                               quasistatic_mean=campaign.quasistatic_mean)
     assert len(fig.axes) == 6
     top, bottom = fig.axes[:3], fig.axes[3:]
     for ax in top:
         assert len(ax.containers) == 2 * len(PHIS)  # with and without EHD at each phi
-        assert fits(ax) == 2 * len(PHIS)
+        assert fits(ax, "--") == 2 * len(PHIS)  # both held at the quasi-static yield
+        assert marks(ax) == len(PHIS)  # one quasi-static value per phi, shared
     for ax in bottom:
         assert len(ax.containers) == 3  # mu = 0 (none), 0.01, 0.1
         assert ax.get_title() == r"$\phi=0.80$"
+        assert fits(ax, "--") == 1 and fits(ax, "-.") == 2  # mu > 0: free yield
+        assert marks(ax) == 1
+    titles = [legend.get_title().get_text() for legend in fig.legends]
+    assert titles[1] == plots.MU_NOTE and "free yield" in titles[1]
 
 
-def test_fig5_flow_curves(campaign):
-    fig = plots.fig5_flow_curves(campaign.flow_mean, campaign.fits_hb)
+@pytest.mark.parametrize("with_qs", [True, False])
+def test_fig5_flow_curves(campaign, legacy, with_qs):
+    if with_qs:
+        fig = plots.fig5_flow_curves(campaign.flow_mean, campaign.fits_hb,
+                                     campaign.quasistatic_mean)
+    else:
+        fig = plots.fig5_flow_curves(legacy.flow_mean, legacy.fits_hb)
     assert len(fig.axes) == 9
     rows = np.array(fig.axes).reshape(3, 3)
+    style = "--" if with_qs else "-."  # held at the quasi-static yield, or free
     for ax in rows.ravel():
         assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
+        assert marks(ax) == (len(PHIS) if with_qs else 0)
+        assert fits(ax) == fits(ax, style) and not no_data(ax)
     # power1.5: the ordered top rate of phi = 0.70 is an extra (hollow) series
     assert len(rows[0, 0].containers) == len(PHIS) + 1 and fits(rows[0, 0]) == len(PHIS)
     # power3: phi = 0.90 has only three rates, hence no fit
     assert len(rows[1, 0].containers) == len(PHIS) and fits(rows[1, 0]) == len(PHIS) - 1
     assert [ax.get_title() for ax in rows[:, 0]] == ["$n=1.5$", "$n=3$", "$n=5$"]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert (plots.QUASISTATIC_LABEL in labels) is with_qs
 
 
-def test_fig6_master_curves(campaign):
-    fig = plots.fig6_master_curves(campaign.flow_mean, campaign.fits_hb, campaign.fits_master,
-                                   campaign.statics)
-    rows = np.array(fig.axes).reshape(3, 3)
+def test_quasistatic_marks_sit_at_the_yield_values(campaign):
+    ax = plots.plot_flow_curve(campaign.flow_mean, campaign.fits_hb, "-N2", "power3",
+                               quasistatic_mean=campaign.quasistatic_mean)
+    qs = campaign.quasistatic_mean
+    expected = sorted(-qs[qs["law"] == "power3"]["N2_y"])
+    drawn = sorted(line.get_ydata()[0] for line in ax.lines if line.get_gid() == "quasistatic")
+    np.testing.assert_allclose(drawn, expected)
+
+
+@pytest.mark.parametrize("with_qs", [True, False])
+def test_fig6_master_curves(campaign, legacy, with_qs):
+    """Every law a row (n = 1.5, 3, 5, piecewise), each with fits and the microgel line."""
+    if with_qs:
+        fig = plots.fig6_master_curves(campaign.flow_mean, campaign.fits_hb,
+                                       campaign.fits_master, campaign.statics,
+                                       campaign.quasistatic_mean)
+    else:
+        fig = plots.fig6_master_curves(legacy.flow_mean, legacy.fits_hb, legacy.fits_master,
+                                       legacy.statics)
+    rows = np.array(fig.axes).reshape(len(LAWS), 3)
     for ax in rows.ravel():
-        assert fits(ax) == 1
-    assert [experiments(ax) for ax in rows[0]] == [1, 0, 0]
+        assert fits(ax) == 1 and len(ax.containers) >= len(PHIS) - 1 and not no_data(ax)
+    for row in rows:
+        assert [experiments(ax) for ax in row] == [1, 0, 0]
+    source = "quasi-static" if with_qs else "HB fit"
+    assert [ax.get_title() for ax in rows[:, 0]] == [
+        f"{label}, $\\sigma_y$ {'quasi-static' if with_qs else 'from HB fit'}"
+        for label in ("$n=1.5$", "$n=3$", "$n=5$", "piecewise")]
+    assert source in rows[3, 2].get_title()
     assert rows[0, 0].get_xlabel() == r"$\eta_s\dot\gamma/G$"
-    render(fig)
 
 
 def test_fig7_alt_scaling(campaign):
     fig = plots.fig7_alt_scaling(campaign.flow_mean, campaign.fits_hb, campaign.fits_master,
-                                 campaign.statics)
+                                 campaign.statics, quasistatic_mean=campaign.quasistatic_mean)
     assert len(fig.axes) == 3
     assert all(fits(ax) == 1 and experiments(ax) == 0 for ax in fig.axes)
+    assert all("quasi-static" in ax.get_title() for ax in fig.axes)
     assert fig.axes[0].get_xlabel() == r"$\eta_s\dot\gamma/(\gamma_y^2 E^*)$"
 
 
-def test_figS2_yield_stress(campaign):
-    fig = plots.figS2_yield_stress(campaign.fits_hb, campaign.fits_statics)
+def test_figS2_yield_stress(campaign, legacy):
+    fig = plots.figS2_yield_stress(campaign.fits_hb, campaign.fits_statics,
+                                   campaign.quasistatic_mean)
     (ax,) = fig.axes
-    assert len(ax.containers) == 4
+    assert len(ax.containers) == 2 * len(LAWS)  # quasi-static and free-fit values per law
+    hollow = [c for c in ax.containers if c.lines[0].get_markerfacecolor() == "none"]
+    assert len(hollow) == len(LAWS)  # the free-fit values
+    qs = campaign.quasistatic_mean
+    filled = [c for c in ax.containers if c not in hollow]
+    np.testing.assert_allclose(sorted(np.concatenate([c.lines[0].get_ydata() for c in filled])),
+                               sorted(qs["sigma_y"]))
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert {"quasi-static", "HB fit, yield free"} <= set(labels)
+    fig = plots.figS2_yield_stress(legacy.fits_hb, legacy.fits_statics)
+    assert len(fig.axes[0].containers) == len(LAWS)
 
 
 def test_missing_N2_points(campaign):
@@ -123,7 +195,7 @@ def test_missing_N2_points(campaign):
     assert (hb[hb["quantity"] == "-N2"]["reason"] != "").all()
     fig = plots.fig6_master_curves(mean, hb, tables.fits_master(mean, hb, campaign.statics),
                                    campaign.statics)
-    rows = np.array(fig.axes).reshape(3, 3)
+    rows = np.array(fig.axes).reshape(len(LAWS), 3)
     assert all(no_data(ax) for ax in rows[:, 2])
     assert not any(no_data(ax) for ax in rows[:, 1])
 
@@ -162,10 +234,18 @@ def test_panel_takes_and_returns_axes(campaign):
 
 
 @pytest.mark.parametrize("name", sorted(plots.FIGURES))
-def test_make_figure(campaign, name):
-    named = {k: getattr(campaign, k) for k in
-             ("statics", "flow_mean", "fits_statics", "fits_hb", "fits_master")}
-    assert isinstance(plots.make_figure(name, named), Figure)
+@pytest.mark.parametrize("with_qs", [True, False])
+def test_make_figure(campaign, legacy, name, with_qs):
+    """Every figure renders with the quasi-static table and without it (old callers), and no
+    panel says "no data" when the campaign has the data."""
+    if with_qs:
+        named = {k: getattr(campaign, k) for k in (*TABLES, "quasistatic_mean")}
+    else:
+        named = {k: getattr(legacy, k) for k in TABLES}
+    fig = plots.make_figure(name, named)
+    assert isinstance(fig, Figure)
+    assert not any(no_data(ax) for ax in fig.axes)
+    render(fig)
 
 
 @pytest.mark.parametrize(
@@ -173,7 +253,8 @@ def test_make_figure(campaign, name):
     [*plots.QUANTITY_LABELS.values(), *plots.REDUCED_LABELS.values(),
      *plots.RATE_LABELS.values(), *plots.LAW_LABELS.values(), r"$\phi=0.80$", r"$\mu=0.01$",
      r"$G/E^*$", r"$\langle\epsilon\rangle$", r"$\phi-\phi_c$", r"$\sigma_y/E^*$",
-     r"microgels: $1+150x^{0.45}$"],
+     r"microgels: $1+150x^{0.45}$", *plots.FIT_LABELS.values(), plots.QUASISTATIC_LABEL,
+     plots.MU_NOTE, *plots._SOURCE_TITLES.values()],
 )
 def test_labels_are_valid_mathtext(text):
     """Every label parses (figures are only rendered in a few tests, to keep them fast)."""
@@ -186,3 +267,18 @@ def test_make_figure_errors(campaign):
         plots.make_figure("fig99", {})
     with pytest.raises(KeyError):
         plots.make_figure("fig2_modulus", {"statics": pd.DataFrame()})
+
+
+def test_figures_from_csv_tables(campaign, tmp_path):
+    """The workflow reads the tables back from CSV (an empty reason becomes NaN)."""
+    from analysis.io import read_table, write_table
+
+    named = {}
+    for name in (*TABLES, "quasistatic_mean"):
+        write_table(getattr(campaign, name), tmp_path / f"{name}.csv")
+        named[name] = read_table(tmp_path / f"{name}.csv")
+    assert named["fits_hb"]["reason"].isna().any()
+    fig = plots.make_figure("fig5_flow_curves", named)
+    assert fits(fig.axes[0], "--") == len(PHIS) and marks(fig.axes[0]) == len(PHIS)
+    fig = plots.make_figure("figS2_yield_stress", named)
+    assert len(fig.axes[0].containers) == 2 * len(LAWS)

@@ -5,7 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from synthetic_campaign import EPS0, G0, GAMMA_Y, LAWS, MASTER, PHI_C, PHIS, RATES, SEEDS, true_G
+from synthetic_campaign import (
+    EPS0,
+    G0,
+    GAMMA_Y,
+    LAWS,
+    MASTER,
+    PHI_C,
+    PHIS,
+    RATES,
+    SEEDS,
+    make_quasistatic,
+    true_hb,
+)
 
 from analysis import tables
 from analysis.errors import InvalidValueError, MissingColumnsError, UnknownLawError
@@ -101,9 +113,9 @@ def test_fits_hb(flow):
     assert len(fits) == 3 * n_curves
     ok = fits[fits["reason"] == ""]
     sigma = ok[ok["quantity"] == "sigma"]
-    truth = np.array([GAMMA_Y * true_G(law, phi) * s for law, phi, s in zip(
-        sigma["law"], sigma["phi"],
-        np.where(sigma["nearfield"] == "ehd", 1.2, 1 + sigma["mu"]), strict=True)])
+    truth = np.array([true_hb(law, phi, "sigma", nearfield, mu)[0] for law, phi, nearfield, mu
+                      in zip(sigma["law"], sigma["phi"], sigma["nearfield"], sigma["mu"],
+                             strict=True)])
     covered = (sigma["yield_lo"] <= truth) & (truth <= sigma["yield_hi"])
     assert covered.mean() >= 0.85
     assert sigma["weighted"].all()
@@ -161,3 +173,198 @@ def test_unresolved_yield_stress_leaves_the_curve_out(statics, flow):
     data = tables.master_data(mean, hb, statics)
     assert not (data["law"] == "power1.5").any()
     assert (data["law"] != "power1.5").any()
+
+
+# ------------------------------------------------------------------------------------------
+# Quasi-static (zero-rate) yield values
+
+
+@pytest.fixture(scope="module")
+def qs_mean() -> pd.DataFrame:
+    return tables.quasistatic_mean(make_quasistatic())
+
+
+def _qs_rows(law, phi, values, errors, **extra):
+    rows = []
+    for seed, (value, err) in enumerate(zip(values, errors, strict=True)):
+        rows.append({"law": law, "phi": phi, "seed": seed, "N": 1000, "sigma_y": value,
+                     "sigma_y_err": err, "N1_y": 0.5 * value, "N1_y_err": 0.5 * err,
+                     "N2_y": -0.1 * value, "N2_y_err": 0.1 * err, "dgamma": 1e-4 * (seed + 1),
+                     "strain_steady": 2.0 + seed, "strain_transient": 1.0, "n_events": 10,
+                     "mean_drop": 1e-3, "stop_reason": "strain", "relax": "sd"} | extra)
+    return rows
+
+
+def test_quasistatic_mean_error_formula():
+    """err = sqrt(max(s^2, mean(e_i^2)) / n): the scatter between seeds where it dominates,
+    the runs' own errors where the seeds agree better than those allow, e_1 for one seed."""
+    rows = (_qs_rows("power1.5", 0.8, [1.0, 1.1, 0.9], [0.01, 0.02, 0.02])  # scatter dominates
+            + _qs_rows("power3", 0.8, [1.0, 1.001, 0.999], [0.05, 0.05, 0.05])  # own errors
+            + _qs_rows("power5", 0.8, [2.0], [0.03])  # one seed
+            + _qs_rows("piecewise", 0.8, [1.0, np.nan, 1.2], [0.01, 0.01, 0.01]))  # NaN run
+    mean = tables.quasistatic_mean(pd.DataFrame(rows))
+    assert tuple(mean.columns) == tables.QUASISTATIC_MEAN_COLUMNS
+    scatter = row(mean, law="power1.5")
+    assert scatter["sigma_y"] == pytest.approx(1.0)
+    assert scatter["sigma_y_std"] == pytest.approx(0.1)
+    assert scatter["sigma_y_err"] == pytest.approx(0.1 / np.sqrt(3))
+    assert scatter["N1_y_err"] == pytest.approx(0.05 / np.sqrt(3))
+    assert scatter["N2_y"] == pytest.approx(-0.1)
+    assert scatter["n_seeds"] == 3 and scatter["n_events"] == 30 and scatter["N"] == 1000
+    assert scatter["dgamma"] == pytest.approx(3e-4) and scatter["strain_steady"] == 3.0
+    own = row(mean, law="power3")
+    assert own["sigma_y_err"] == pytest.approx(0.05 / np.sqrt(3))
+    single = row(mean, law="power5")
+    assert single["sigma_y_err"] == pytest.approx(0.03) and np.isnan(single["sigma_y_std"])
+    assert single["n_seeds"] == 1
+    skipped = row(mean, law="piecewise")
+    assert skipped["n_seeds"] == 2 and skipped["sigma_y"] == pytest.approx(1.1)
+    assert skipped["sigma_y_err"] == pytest.approx(np.std([1.0, 1.2], ddof=1) / np.sqrt(2))
+
+
+def test_quasistatic_mean_checks_columns_and_sizes():
+    frame = pd.DataFrame(_qs_rows("power3", 0.8, [1.0, 1.1], [0.01, 0.01]))
+    with pytest.raises(MissingColumnsError):
+        tables.quasistatic_mean(frame.drop(columns="N2_y_err"))
+    frame.loc[1, "N"] = 2000
+    with pytest.raises(InvalidValueError) as info:
+        tables.quasistatic_mean(frame)
+    assert info.value.value == [1000, 2000]
+
+
+def test_held_interval_is_normal():
+    lo, hi = tables.held_interval([1.0, 1.0, 1.0], [0.1, 0.1, np.nan], [3, 1, 2])
+    assert hi[:2] - 1.0 == pytest.approx(1.959964 * 0.1, rel=1e-5)
+    assert lo[0] == pytest.approx(2.0 - hi[0])
+    assert np.isnan(hi[2])
+
+
+def test_fits_hb_held_at_quasistatic_recovers_k_and_m(flow, qs_mean):
+    mean = tables.flow_mean(flow)
+    fits = tables.fits_hb(mean, qs_mean)
+    assert set(fits["yield_source"]) == {"free", "quasistatic"}
+    held = fits[fits["yield_source"] == "quasistatic"]
+    assert set(held["nearfield"]) == {"none", "ehd"}  # Coulomb friction: free fits only
+    assert len(fits[fits["yield_source"] == "free"]) == 3 * len(
+        flow.groupby(["law", "nearfield", "mu", "phi"]))
+    ok = held[held["reason"] == ""]
+    assert len(ok) == len(held) - 3  # power3, phi = 0.90 has three rates
+    truth = np.array([true_hb(r.law, r.phi, r.quantity, r.nearfield) for r in
+                      ok.itertuples()])
+    for i, name in enumerate(("yield", "k", "m")):
+        covered = (ok[f"{name}_lo"] <= truth[:, i]) & (truth[:, i] <= ok[f"{name}_hi"])
+        assert covered.mean() >= 0.85, (name, covered.mean())
+    # the held yield is the quasi-static value, with its own 95% interval and error
+    r = row(held, law="power5", nearfield="none", phi=0.8, quantity="-N2")
+    q = row(qs_mean, law="power5", phi=0.8)
+    assert r["yield"] == -q["N2_y"] and r["yield_stderr"] == q["N2_y_err"]
+    assert r["yield_hi"] - r["yield"] == pytest.approx(1.959964 * q["N2_y_err"], rel=1e-5)
+    # the quasi-static yield resolves what the rates alone leave open (n = 5, phi = 0.70)
+    free = row(fits, law="power5", nearfield="none", phi=0.7, quantity="sigma",
+               yield_source="free")
+    held_k = row(held, law="power5", nearfield="none", phi=0.7, quantity="sigma")
+    assert (held_k["m_hi"] - held_k["m_lo"]) < (free["m_hi"] - free["m_lo"])
+
+
+def test_held_yield_error_widens_k_and_m(flow, qs_mean):
+    mean = tables.flow_mean(flow)
+    widths = []
+    for factor in (0.0, 1.0, 5.0):
+        scaled = qs_mean.copy()
+        for column in ("sigma_y_err", "N1_y_err", "N2_y_err"):
+            scaled[column] = factor * scaled[column]
+        fits = tables.fits_hb(mean, scaled)
+        held = fits[(fits["yield_source"] == "quasistatic") & (fits["reason"] == "")]
+        widths.append(held[["k_hi", "m_hi"]].to_numpy() - held[["k_lo", "m_lo"]].to_numpy())
+        if factor == 0.0:
+            assert np.allclose(held["yield_lo"], held["yield"])
+    assert np.all(widths[1] > widths[0]) and np.all(widths[2] > widths[1])
+
+
+def test_fits_hb_without_quasistatic_value(flow, qs_mean):
+    mean = tables.flow_mean(flow)
+    partial = qs_mean[~((qs_mean["law"] == "power1.5") & np.isclose(qs_mean["phi"], 0.8))]
+    fits = tables.fits_hb(mean, partial)
+    r = row(fits, law="power1.5", phi=0.8, quantity="N1", yield_source="quasistatic")
+    assert np.isnan(r["k"]) and "no quasi-static N1_y" in r["reason"]
+    assert row(fits, law="power1.5", phi=0.8, quantity="N1", yield_source="free")["reason"] == ""
+
+
+def test_fits_hb_rate_G_max(flow, qs_mean):
+    mean = tables.flow_mean(flow)
+    cut = 0.05
+    fits = tables.fits_hb(mean, qs_mean, rate_G_max=cut)
+    for r in fits[fits["reason"] == ""].itertuples():
+        curve = mean[(mean["law"] == r.law) & (mean["nearfield"] == r.nearfield)
+                     & (mean["mu"] == r.mu) & (mean["phi"] == r.phi)]
+        fast = curve["rate_G"] > cut
+        assert r.n_rate_cut == fast.sum()
+        assert r.n_points == (~fast & ~curve["ordered"]).sum()
+    assert fits["n_rate_cut"].sum() > 0
+    assert (tables.fits_hb(mean)["n_rate_cut"] == 0).all()
+    with pytest.raises(InvalidValueError):
+        tables.fits_hb(mean, rate_G_max=-1.0)
+
+
+def test_fit_pinned_at_a_bound_is_noted():
+    """sigma growing as rate^2.5 puts m at its upper bound 2: recorded, values kept."""
+    rate = np.logspace(-6, -1, 6)
+    sigma = 0.01 + 50.0 * rate**2.5
+    curve = pd.DataFrame({
+        "law": "power3", "nearfield": "none", "mu": 0.0, "phi": 0.8, "rate_Estar": rate,
+        "rate_G": rate / 0.01, "ordered": False, "sigma": sigma, "N1": 0.5 * sigma,
+        "N2": -0.1 * sigma, "sigma_err": 0.01 * sigma, "N1_err": 0.005 * sigma,
+        "N2_err": 0.001 * sigma,
+    })
+    fits = tables.fits_hb(curve)
+    r = row(fits, quantity="sigma")
+    assert r["reason"] == "at bound: m = 2 (upper)" and r["m"] == pytest.approx(2.0)
+    assert tables.fit_usable(r["reason"]) and not tables.fit_usable("3 usable points")
+    assert tables.fit_usable("") and tables.fit_usable(np.nan)
+
+
+def test_master_data_uses_quasistatic_yield(statics, flow, qs_mean):
+    mean = tables.flow_mean(flow)
+    hb = tables.fits_hb(mean, qs_mean)
+    data = tables.master_data(mean, hb, statics, "gamma_y", qs_mean)
+    zero_rate = data[data["nearfield"].isin(["none", "ehd"])]
+    assert (zero_rate["yield_source"] == "quasistatic").all()
+    assert (data[data["nearfield"] == "mu"]["yield_source"] == "free").all()
+    r = zero_rate[(zero_rate["law"] == "power5") & (zero_rate["phi"] == 0.7)].iloc[0]
+    q = row(qs_mean, law="power5", phi=0.7)
+    assert r["sigma_y"] == q["sigma_y"] and r["sigma_y_err"] == q["sigma_y_err"]
+    assert r["x"] == pytest.approx(r["rate_Estar"] / (q["sigma_y"] / r["G"]) ** 2)
+    # without a quasi-static value a curve falls back to its free fit, if that is resolved
+    partial = qs_mean[qs_mean["phi"] != 0.8]
+    data = tables.master_data(mean, hb, statics, "G", partial)
+    fallback = data[(data["law"] == "power1.5") & (data["phi"] == 0.8)]
+    assert len(fallback) and (fallback["yield_source"] == "free").all()
+    free = row(hb, law="power1.5", nearfield="none", phi=0.8, quantity="sigma",
+               yield_source="free")
+    assert fallback["sigma_y"].iloc[0] == free["yield"]
+    master = tables.fits_master(mean, hb, statics, partial)
+    assert row(master, law="power1.5", nearfield="none", scaling="G",
+               quantity="sigma")["yield_source"] == "mixed"
+
+
+def test_fits_master_with_quasistatic_yield(statics, flow, qs_mean):
+    mean = tables.flow_mean(flow)
+    hb = tables.fits_hb(mean, qs_mean)
+    master = tables.fits_master(mean, hb, statics, qs_mean)
+    assert "yield_source" in master.columns and (master["reason"] == "").all()
+    assert set(master["law"]) == set(LAWS)
+    for law in LAWS:
+        for scaling in tables.SCALINGS:
+            for quantity, (offset, _k, m) in MASTER.items():
+                r = row(master, law=law, nearfield="none", scaling=scaling, quantity=quantity)
+                assert r["yield_source"] == "quasistatic"
+                if scaling == "G":
+                    assert r["m"] == pytest.approx(m, abs=0.02), (law, quantity)
+                    assert r["yield"] == pytest.approx(offset, rel=0.1 if offset > 0.2 else 0.3)
+                if quantity == "sigma":
+                    assert r["yield"] == 1.0 and np.isnan(r["yield_lo"])
+    assert (master[master["nearfield"] == "mu"]["yield_source"] == "free").all()
+    cut = tables.fits_master(mean, hb, statics, qs_mean, rate_G_max=0.05)
+    both = master.merge(cut, on=["law", "nearfield", "mu", "scaling", "quantity"])
+    assert (both["n_points_y"] == both["n_points_x"] - both["n_rate_cut_y"]).all()
+    assert both["n_rate_cut_y"].sum() > 0

@@ -17,11 +17,22 @@ statics:
   dgamma: 1.0e-4
   nsteps: 2
   rattler_contacts: 4
+quasistatic:
+  dgamma: 2.0e-3
+  relax: fire
+  ftol_rel: 1.0e-4
+  strain_max: 0.4
+  strain_steady_min: 0.2
+  precision: 0.2
+  strain_window: null
+  strain_restart: 0.1
 shear:
   rate_units: G
   rates: [1.0e-1, 1.0e-6]
-  strain_total: 2
-  strain_steady: 1
+  strain_max: 2
+  strain_steady_min: 0.5
+  precision: 1.0e-6
+  strain_window: 1
   strain_sample: 0.02
   strain_restart: 0.5
   dt_safety: 0.5
@@ -35,3 +46,5 @@ nearfield:
   mu_phi: []
 ordering:
   threshold: 0.5
+fits:
+  hb_rate_G_max: null

@@ -18,6 +18,28 @@ rule aggregate_statics:
         "../scripts/aggregate_statics.py"
 
 
+rule aggregate_quasistatic:
+    input:
+        timeseries=all_quasistatic_files("stress.h5"),
+    output:
+        quasistatic=report(
+            f"{TABLES}/quasistatic.csv",
+            caption="../report/quasistatic.rst",
+            category="Tables",
+        ),
+        quasistatic_mean=report(
+            f"{TABLES}/quasistatic_mean.csv",
+            caption="../report/quasistatic_mean.rst",
+            category="Tables",
+        ),
+    log:
+        logged(f"{TABLES}/quasistatic.log"),
+    conda:
+        "../envs/spg.yaml"
+    script:
+        "../scripts/aggregate_quasistatic.py"
+
+
 rule aggregate_flow:
     input:
         timeseries=all_run_files("stress.h5"),
@@ -36,7 +58,6 @@ rule aggregate_flow:
     conda:
         "../envs/spg.yaml"
     params:
-        strain_steady=SHEAR["strain_steady"],
         ordering_threshold=config["ordering"]["threshold"],
     script:
         "../scripts/aggregate_flow.py"

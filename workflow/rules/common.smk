@@ -1,6 +1,6 @@
 # Shared helpers: the grid of the campaign, path patterns, input functions.
 import json
-import shutil
+import shlex
 import sys
 from itertools import product
 from pathlib import Path
@@ -31,22 +31,26 @@ def check_config(cfg):
         raise ValueError(
             f"config key 'shear.law_rates' names laws {unknown} not in 'laws' {cfg['laws']}"
         )
-    if sh["strain_steady"] >= sh["strain_total"]:
-        raise ValueError(
-            f"config key 'shear.strain_steady' = {sh['strain_steady']} must be smaller than "
-            f"'shear.strain_total' = {sh['strain_total']}"
-        )
+    for section in ("shear", "quasistatic"):
+        stop = cfg[section]
+        if stop["strain_steady_min"] > stop["strain_max"]:
+            raise ValueError(
+                f"config key '{section}.strain_steady_min' = {stop['strain_steady_min']} must "
+                f"not exceed '{section}.strain_max' = {stop['strain_max']}"
+            )
+        window = stop["strain_window"]
+        if window is not None and window >= stop["strain_max"]:
+            raise ValueError(
+                f"config key '{section}.strain_window' = {window} must be smaller than "
+                f"'{section}.strain_max' = {stop['strain_max']}"
+            )
 
 
 check_config(config)
 
-# the LAMMPS launcher of the environment that runs snakemake (it finds the plugin)
-_venv_lmp = Path(sys.executable).parent / "lmp"
-LMP = str(_venv_lmp) if _venv_lmp.exists() else (shutil.which("lmp") or "lmp")
-
-# ... and its folder, first on the PATH of the shear runs: a bare `mpirun` in a profile
-# is then the launcher of the MPI that LAMMPS was built with
-BIN = str(Path(sys.executable).parent)
+# every LAMMPS job goes through the launcher of the Python that runs snakemake (its
+# LAMMPS module finds the plugin; a bare `mpirun` in a profile is the one of its MPI)
+LAUNCH = f"{sys.executable} -m analysis.launcher"
 
 # inputs live in the repository, results in the working directory (--directory)
 INPUTS = str(Path(workflow.basedir) / "lammps_inputs")
@@ -56,6 +60,7 @@ RESULTS = f"results/{CAMPAIGN}"
 LOGS = f"logs/{CAMPAIGN}"
 BENCH = f"benchmarks/{CAMPAIGN}"
 SHEAR = config["shear"]
+QUASISTATIC = config["quasistatic"]
 RATE_UNITS = SHEAR["rate_units"]
 PHIS = sorted(fmt(p) for p in config["phi"])
 SEEDS = [str(s) for s in config["seeds"]]
@@ -68,13 +73,49 @@ def rates_for(law):
     return [fmt(r) for r in sorted(rates, reverse=True)]
 
 
+def stop_rule_args(section):
+    """Launcher options of the stop rule of a config section (shear or quasistatic)."""
+    args = [
+        "--chunk-strain", section["strain_restart"],
+        "--precision", section["precision"],
+        "--strain-steady-min", section["strain_steady_min"],
+        "--strain-max", section["strain_max"],
+    ]
+    if section["strain_window"] is not None:
+        args += ["--strain-window", section["strain_window"]]
+    return args
+
+
+def job_args(*args, **variables):
+    """The launcher's arguments, quoted for the shell: options, then LAMMPS -var values."""
+    words = [str(a) for a in args]
+    for name, value in variables.items():
+        values = value if isinstance(value, list) else [value]
+        words += ["--var", name, *(str(v) for v in values)]
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def describe(kind, *names):
+    """Input function: the job named by its wildcards, for messages ('shear run law=... ')."""
+
+    def text(wildcards):
+        return " ".join([kind, *(f"{name}={wildcards[name]}" for name in names)])
+
+    return text
+
+
+def mpi_command(wildcards, resources):
+    """The MPI launcher of a job and its rank count, from the profile ('' for one process)."""
+    return f"{resources.mpi} -n {resources.tasks}" if resources.mpi else ""
+
+
 # on a cluster these run on the submitting host: they are short, and an aggregation
 # or a plot is not worth a place in the queue
 localrules:
     all,
     modulus,
-    timeseries,
     aggregate_statics,
+    aggregate_quasistatic,
     aggregate_flow,
     fit_statics,
     fit_flow,
@@ -148,6 +189,7 @@ PACKING_LS = res("packings/seed~{seed}/ls.data")
 PACKING = res("packings/law~{law}/seed~{seed}/phi~{phi}/packing.data")
 STATICS_DIR = res("statics/law~{law}/phi~{phi}/seed~{seed}")
 MODULUS = res("statics/law~{law}/phi~{phi}/modulus.json")
+QS_DIR = res("quasistatic/law~{law}/phi~{phi}/seed~{seed}")
 RUN_DIR = res(
     f"shear/law~{{law}}/nearfield~{{nearfield}}/phi~{{phi}}/rate_{RATE_UNITS}~{{rate}}/seed~{{seed}}"
 )
@@ -172,8 +214,15 @@ def statics_points():
     ]
 
 
+def all_quasistatic_files(name):
+    return [f"{QS_DIR.format(**point)}/{name}" for point in statics_points()]
+
+
 def all_tables():
-    names = ["statics", "flow", "flow_mean", "fits_statics", "fits_hb", "fits_master"]
+    names = [
+        "statics", "quasistatic", "quasistatic_mean", "flow", "flow_mean",
+        "fits_statics", "fits_hb", "fits_master",
+    ]
     return [f"{TABLES}/{name}.csv" for name in names]
 
 
@@ -257,8 +306,8 @@ def shear_seconds(wildcards):
     strain unit for N = 1000 at x >= 1e-3, 25 s at x = 1e-6.
     """
     x = float(wildcards.rate) if RATE_UNITS == "G" else float(wildcards.rate) / 0.01
-    per_step = min(x * G_DT_STIFF, SHEAR.get("strain_step_max", 1.0e-3))
-    steps = SHEAR["strain_total"] / per_step
+    per_step = min(x * G_DT_STIFF, SHEAR["strain_step_max"])
+    steps = SHEAR["strain_max"] / per_step
     cost = COST_PARTICLE_STEP + COST_PARTICLE_STRAIN * per_step
     return steps * config["n_particles"] * cost
 
@@ -277,16 +326,21 @@ def shear_mem_mb(wildcards, attempt):
     return (1000 + config["n_particles"] // 20) * attempt
 
 
-def timeseries_params(wildcards):
-    return {
-        "law": wildcards.law,
-        "nearfield": wildcards.nearfield,
-        "phi": float(wildcards.phi),
-        "rate": float(wildcards.rate),
-        "rate_units": RATE_UNITS,
-        "seed": int(wildcards.seed),
-        "n_particles": config["n_particles"],
-    }
+# one-core seconds per particle and strain unit of a quasi-static run: the worst case
+# measured (FIRE to ftol_rel 1e-4, dgamma 1e-3, N = 200: n = 5 at phi = 0.70, 0.33 s)
+COST_QS_PARTICLE_STRAIN = 0.5
+
+
+def quasistatic_runtime(wildcards, attempt):
+    """Minutes of the time limit of a quasi-static run (3x the worst-case estimate + 10)."""
+    seconds = COST_QS_PARTICLE_STRAIN * config["n_particles"] * QUASISTATIC["strain_max"]
+    return int(10 + 3 * seconds / 60 * attempt)
+
+
+def provenance(*sections):
+    """The config keys a job used, recorded in its HDF5 file."""
+    keys = ("campaign", "n_particles", "polydispersity", "radius_distribution", "packing")
+    return {key: config[key] for key in (*keys, *sections)}
 
 
 def all_moduli():

@@ -8,6 +8,7 @@ rule figure:
         fits_statics=f"{TABLES}/fits_statics.csv",
         fits_hb=f"{TABLES}/fits_hb.csv",
         fits_master=f"{TABLES}/fits_master.csv",
+        quasistatic_mean=f"{TABLES}/quasistatic_mean.csv",
     output:
         png=report(
             f"{FIGURES}/{{figure}}.png",

@@ -23,6 +23,7 @@ rule fit_flow:
     input:
         statics=f"{TABLES}/statics.csv",
         flow_mean=f"{TABLES}/flow_mean.csv",
+        quasistatic_mean=f"{TABLES}/quasistatic_mean.csv",
     output:
         hb=report(
             f"{TABLES}/fits_hb.csv", caption="../report/fits_hb.rst", category="Fits"
@@ -36,5 +37,7 @@ rule fit_flow:
         logged(f"{TABLES}/fits_flow.log"),
     conda:
         "../envs/spg.yaml"
+    params:
+        rate_G_max=config["fits"]["hb_rate_G_max"],
     script:
         "../scripts/fit_flow.py"

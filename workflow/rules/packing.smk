@@ -21,6 +21,19 @@ rule packing:
         "../scripts/packing.py"
 
 
+def compress_params(wildcards):
+    return job_args(
+        "compress", "--input", f"{INPUTS}/in.compress",
+        inputs=INPUTS,
+        data_in=PACKING_LS.format(**wildcards),
+        law=law_args(wildcards.law),
+        target=PHIS,
+        outdir=res("packings/law~{law}/seed~{seed}").format(**wildcards),
+        dphi=config["packing"]["dphi"],
+        ftol_rel=config["packing"]["ftol_rel"],
+    )
+
+
 rule compress:
     input:
         data=PACKING_LS,
@@ -33,21 +46,7 @@ rule compress:
     conda:
         "../envs/spg.yaml"
     params:
-        law=law_params,
-        targets=" ".join(PHIS),
-        outdir=res("packings/law~{law}/seed~{seed}"),
-        dphi=config["packing"]["dphi"],
-        ftol_rel=config["packing"]["ftol_rel"],
+        describe=describe("compression", "law", "seed"),
+        args=compress_params,
     shell:
-        f"{LMP} -in {INPUTS}/in.compress"
-        f" -var inputs {INPUTS}"
-        " -var data_in {input.data}"
-        " -var law '{params.law}'"
-        " -var target {params.targets}"
-        " -var outdir {params.outdir}"
-        " -var dphi {params.dphi}"
-        " -var ftol_rel {params.ftol_rel}"
-        " -log none"
-        " > {log} 2>&1"
-        " || {{ echo 'compression law={wildcards.law} seed={wildcards.seed} failed:'"
-        " $(grep -m1 ERROR {log} || tail -n1 {log}) >&2; exit 1; }}"
+        "{LAUNCH} --log {log} --describe '{params.describe}' {params.args}"

@@ -1,13 +1,47 @@
-# Stage 3: steady shear per (law, near-field model, phi, rate, seed), then
-# its HDF5 time series. A run killed midway resumes from its checkpoint
-# (restart.lmp, kept beside the outputs with a signature of its inputs).
+# Stage 4: steady shear per (law, near-field model, phi, rate, seed), in chunks
+# until the stop rule is met or strain_max is reached. A run killed midway
+# resumes from its checkpoint (restart.lmp, kept beside the outputs with a
+# signature of its inputs).
+
+
+def shear_params(wildcards, input):
+    """Launcher arguments of one shear run: its HDF5 attributes, stop rule, LAMMPS variables."""
+    run_dir = RUN_DIR.format(**wildcards)
+    rate = rate_estar(wildcards, input)
+    attrs = {
+        "law": wildcards.law,
+        "nearfield": wildcards.nearfield,
+        "phi": float(wildcards.phi),
+        "rate": float(wildcards.rate),
+        "rate_units": RATE_UNITS,
+        "seed": int(wildcards.seed),
+        "n_particles": config["n_particles"],
+        "rate_Estar": float(rate),
+        "config": provenance("shear", "nearfield"),
+    }
+    return job_args(
+        "shear", "--input", f"{INPUTS}/in.shear", "--outdir", run_dir,
+        "--start", input.start, "--h5", f"{run_dir}/stress.h5",
+        "--attrs", json.dumps(attrs), *stop_rule_args(SHEAR),
+        data_in=input.start,
+        law=law_args(wildcards.law),
+        nearfield=nearfield_args(wildcards.nearfield),
+        ghost_velocity=ghost_velocity(wildcards),
+        rate=rate,
+        strain_sample=SHEAR["strain_sample"],
+        strain_restart=SHEAR["strain_restart"],
+        dt_safety=SHEAR["dt_safety"],
+        strain_step_max=SHEAR["strain_step_max"],
+        fphi=SHEAR["fphi"],
+        outdir=run_dir,
+    )
 
 
 rule shear:
     input:
         unpack(shear_inputs),
     output:
-        stress=f"{RUN_DIR}/stress.txt",
+        timeseries=f"{RUN_DIR}/stress.h5",
         final=f"{RUN_DIR}/final.data",
     log:
         logged(f"{RUN_DIR}/lammps.log"),
@@ -22,66 +56,8 @@ rule shear:
         tasks=1,
         mpi="mpirun",
     params:
-        law=law_params,
-        nearfield=nearfield_params,
-        ghost_velocity=ghost_velocity,
-        rate=rate_estar,
-        outdir=RUN_DIR,
-        strain_total=SHEAR["strain_total"],
-        strain_sample=SHEAR.get("strain_sample", 0.02),
-        strain_restart=SHEAR.get("strain_restart", 1.0),
-        dt_safety=SHEAR.get("dt_safety", 0.5),
-        strain_step_max=SHEAR.get("strain_step_max", 1.0e-3),
-        fphi=SHEAR.get("fphi", 0.01),
+        mpi=mpi_command,
+        describe=describe("shear run", "law", "nearfield", "phi", "rate", "seed"),
+        args=shear_params,
     shell:
-        # resume only a checkpoint of this very run: same start state and parameters
-        'sig="$(md5sum < {input.start} | cut -c1-32) {params.law} {params.nearfield} {params.rate}'
-        ' {params.strain_sample} {params.fphi} {params.dt_safety} {params.strain_step_max}"; '
-        "resume=0; "
-        "if [ -f {params.outdir}/restart.lmp ] && [ -f {params.outdir}/samples.txt ]"
-        ' && [ "$(cat {params.outdir}/signature 2>/dev/null)" = "$sig" ]; then resume=1;'
-        " else rm -f {params.outdir}/restart.lmp {params.outdir}/samples.txt; fi; "
-        'echo "$sig" > {params.outdir}/signature; '
-        f'export PATH="{BIN}:$PATH"; '
-        'launch="{resources.mpi}"; [ -z "$launch" ] || launch="$launch -n {resources.tasks}"; '
-        f"$launch {LMP} -in {INPUTS}/in.shear"
-        " -var data_in {input.start}"
-        " -var law '{params.law}'"
-        " -var nearfield '{params.nearfield}'"
-        " -var ghost_velocity {params.ghost_velocity}"
-        " -var rate {params.rate}"
-        " -var strain_total {params.strain_total}"
-        " -var strain_sample {params.strain_sample}"
-        " -var strain_restart {params.strain_restart}"
-        " -var dt_safety {params.dt_safety}"
-        " -var strain_step_max {params.strain_step_max}"
-        " -var fphi {params.fphi}"
-        " -var outdir {params.outdir}"
-        " -var resume $resume"
-        " -log none"
-        " > {log} 2>&1"
-        " || {{ rc=$?; echo 'shear run law={wildcards.law} nearfield={wildcards.nearfield}"
-        " phi={wildcards.phi} rate={wildcards.rate} seed={wildcards.seed} failed'"
-        ' "(exit status $rc):"'
-        " $(grep -m1 ERROR {log} || echo 'no ERROR in the log (killed by a signal, a time"
-        " limit or out of memory?); its last line:' $(tail -n1 {log})) >&2; exit 1; }}; "
-        "mv {params.outdir}/samples.txt {output.stress}; "
-        "rm -f {params.outdir}/restart.lmp {params.outdir}/signature"
-
-
-rule timeseries:
-    input:
-        unpack(shear_inputs),
-        stress=f"{RUN_DIR}/stress.txt",
-    output:
-        timeseries=f"{RUN_DIR}/stress.h5",
-    log:
-        logged(f"{RUN_DIR}/timeseries.log"),
-    conda:
-        "../envs/spg.yaml"
-    params:
-        run=timeseries_params,
-        rate_estar=rate_estar,
-        config=config,
-    script:
-        "../scripts/timeseries.py"
+        "{LAUNCH} --mpi '{params.mpi}' --log {log} --describe '{params.describe}' {params.args}"

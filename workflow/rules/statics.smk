@@ -2,6 +2,21 @@
 # modulus from a quasi-static uniaxial stretch and a quasi-static shear.
 
 
+def statics_params(wildcards, input, output):
+    return job_args(
+        "statics", "--input", f"{INPUTS}/in.statics",
+        inputs=INPUTS,
+        data_in=input.packing,
+        law=law_args(wildcards.law),
+        ftol_rel=config["packing"]["ftol_rel"],
+        ddelta=config["statics"]["ddelta"],
+        dgamma=config["statics"]["dgamma"],
+        nsteps=config["statics"]["nsteps"],
+        out=output.protocol,
+        contacts=output.contacts,
+    )
+
+
 rule statics:
     input:
         packing=PACKING,
@@ -15,27 +30,11 @@ rule statics:
     conda:
         "../envs/spg.yaml"
     params:
-        law=law_params,
-        ftol_rel=config["packing"]["ftol_rel"],
-        ddelta=config["statics"]["ddelta"],
-        dgamma=config["statics"]["dgamma"],
-        nsteps=config["statics"]["nsteps"],
+        describe=describe("statics", "law", "phi", "seed"),
+        args=statics_params,
     shell:
-        f"{LMP} -in {INPUTS}/in.statics"
-        f" -var inputs {INPUTS}"
-        " -var data_in {input.packing}"
-        " -var law '{params.law}'"
-        " -var ftol_rel {params.ftol_rel}"
-        " -var ddelta {params.ddelta}"
-        " -var dgamma {params.dgamma}"
-        " -var nsteps {params.nsteps}"
-        " -var out {output.protocol}"
-        " -var contacts {output.contacts}"
-        " -log none"
-        " > {log} 2>&1"
+        "{LAUNCH} --log {log} --describe '{params.describe}' {params.args}"
         " && rm -f {output.protocol}.ref.dump"
-        " || {{ echo 'statics law={wildcards.law} phi={wildcards.phi} seed={wildcards.seed}"
-        " failed:' $(grep -m1 ERROR {log} || tail -n1 {log}) >&2; exit 1; }}"
 
 
 rule modulus:
@@ -50,6 +49,6 @@ rule modulus:
         "../envs/spg.yaml"
     params:
         seeds=SEEDS,
-        rattler_contacts=config["statics"].get("rattler_contacts", 4),
+        rattler_contacts=config["statics"]["rattler_contacts"],
     script:
         "../scripts/modulus.py"

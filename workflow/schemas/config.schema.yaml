@@ -5,7 +5,7 @@ description: >
 type: object
 additionalProperties: false
 required: [campaign, n_particles, polydispersity, radius_distribution, seeds, laws, phi,
-           packing, statics, shear, nearfield, ordering]
+           packing, statics, quasistatic, shear, nearfield, ordering, fits]
 properties:
   campaign:
     description: >
@@ -107,11 +107,75 @@ properties:
         minimum: 1
         maximum: 12
         default: 4
+  quasistatic:
+    description: >
+      Athermal quasi-static shear per (law, phi, seed), the zero-rate limit: affine
+      tilt steps of the Lees-Edwards box, each relaxed to mechanical equilibrium; its
+      steady mean sigma_xy is the yield stress sigma_y.
+    type: object
+    additionalProperties: false
+    properties:
+      dgamma:
+        description: Strain of one affine step (xy tilt / Ly), 0 < dgamma < 0.05.
+        type: number
+        exclusiveMinimum: 0.0
+        exclusiveMaximum: 0.05
+        default: 1.0e-3
+      relax:
+        description: >
+          Relaxation after each step: 'fire' (FIRE, time step from the contact
+          stiffness), 'cg' (conjugate gradients), or 'overdamped' (steepest descent:
+          the equation of motion without flow, the faithful zero-rate dynamics, slowest).
+        type: string
+        enum: [fire, cg, overdamped]
+        default: fire
+      ftol_rel:
+        description: Net-force tolerance of each relaxation, relative to the mean contact force.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 1.0e-2
+        default: 1.0e-4
+      strain_max:
+        description: >
+          Largest strain of a run: it stops here if the stop rule has not stopped it
+          before (the HDF5 file says which, in stop_reason).
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 10000
+        default: 3
+      strain_steady_min:
+        description: >
+          Shortest steady window (strain) the stop rule accepts; at most strain_max.
+        type: number
+        minimum: 0.0
+        default: 0.5
+      precision:
+        description: >
+          The stop rule: a run stops once the standard error of its steady mean
+          sigma_xy is at most precision x |mean| (with strain_steady_min of steady
+          window and no drift between its halves), checked every strain_restart.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 1.0
+        default: 0.1
+      strain_window:
+        description: >
+          null: the steady window starts where the start-up transient ends, found in
+          the sigma_xy series (README, "Stop rule"); a number: the fixed last
+          strain_window strain units (the paper's choice, 80 of 100).
+        type: [number, "null"]
+        exclusiveMinimum: 0.0
+        default: null
+      strain_restart:
+        description: Strain between two checkpoints and stop-rule checks.
+        type: number
+        exclusiveMinimum: 0.0
+        default: 0.25
   shear:
     description: Steady-shear runs.
     type: object
     additionalProperties: false
-    required: [rate_units, rates, strain_total, strain_steady]
+    required: [rate_units, rates]
     properties:
       rate_units:
         description: >
@@ -138,27 +202,47 @@ properties:
             items: {type: number, exclusiveMinimum: 0.0, maximum: 1.0}
             minItems: 1
             uniqueItems: true
-      strain_total:
-        description: Total strain of each run (paper 100).
+      strain_max:
+        description: >
+          Largest strain of a run: it stops here if the stop rule has not stopped it
+          before (the HDF5 file says which, in stop_reason).
         type: number
         exclusiveMinimum: 0.0
         maximum: 10000
         default: 5
-      strain_steady:
-        description: The average is over the last strain_steady strain units (paper 80).
+      strain_steady_min:
+        description: >
+          Shortest steady window (strain) the stop rule accepts; at most strain_max.
+        type: number
+        minimum: 0.0
+        default: 2
+      precision:
+        description: >
+          The stop rule: a run stops once the standard error of its steady mean
+          sigma_xy is at most precision x |mean| (with strain_steady_min of steady
+          window and no drift between its halves), checked every strain_restart.
         type: number
         exclusiveMinimum: 0.0
-        default: 3
+        maximum: 1.0
+        default: 0.02
+      strain_window:
+        description: >
+          null: the steady window starts where the start-up transient ends, found in
+          the sigma_xy series (README, "Stop rule"); a number: the fixed last
+          strain_window strain units (the paper's choice, 80 of 100).
+        type: [number, "null"]
+        exclusiveMinimum: 0.0
+        default: null
+      strain_restart:
+        description: Strain between two checkpoints and stop-rule checks.
+        type: number
+        exclusiveMinimum: 0.0
+        default: 0.5
       strain_sample:
         description: Strain between two stress samples.
         type: number
         exclusiveMinimum: 0.0
         default: 0.02
-      strain_restart:
-        description: Strain between two checkpoints.
-        type: number
-        exclusiveMinimum: 0.0
-        default: 1.0
       dt_safety:
         description: Time step as a fraction of the stability bound of the contacts.
         type: number
@@ -222,3 +306,16 @@ properties:
         type: number
         exclusiveMinimum: 0.0
         default: 0.1
+  fits:
+    description: Choices of the flow-curve fits.
+    type: object
+    additionalProperties: false
+    properties:
+      hb_rate_G_max:
+        description: >
+          Highest eta_s*gdot/G of the Herschel-Bulkley and master-curve fits (null:
+          every rate): above it the stress saturates, because the far-field drag acts
+          on the non-affine motion only, and a single power law no longer holds.
+        type: [number, "null"]
+        exclusiveMinimum: 0.0
+        default: null

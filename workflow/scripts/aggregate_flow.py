@@ -18,7 +18,6 @@ for series, final in zip(snakemake.input.timeseries, snakemake.input.final, stri
             frame,
             attrs,
             read_lammps_data(final),
-            strain_steady=snakemake.params.strain_steady,
             ordering_threshold=snakemake.params.ordering_threshold,
             modulus=modulus,
         )

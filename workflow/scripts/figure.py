@@ -1,4 +1,9 @@
-"""Snakemake adapter: the campaign's tables -> one figure of the paper (PNG and PDF)."""
+"""Snakemake adapter: the campaign's tables -> one figure of the paper (PNG and PDF).
+
+Every named input is read as a table of that name (statics, flow_mean, fits_statics, fits_hb,
+fits_master, quasistatic_mean); :func:`analysis.plots.make_figure` takes what the figure needs
+and uses quasistatic_mean where it is given.
+"""
 
 from pathlib import Path
 

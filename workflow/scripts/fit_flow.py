@@ -1,10 +1,14 @@
-"""Snakemake adapter: flow_mean.csv and statics.csv -> fits_hb.csv, fits_master.csv."""
+"""Snakemake adapter: flow_mean.csv, statics.csv, quasistatic_mean.csv -> fits_hb.csv,
+fits_master.csv (Herschel-Bulkley fits with free and quasi-static yields, master curves)."""
 
 from analysis.io import read_table, write_table
 from analysis.tables import fits_hb, fits_master
 
 flow_mean = read_table(snakemake.input.flow_mean)
 statics = read_table(snakemake.input.statics)
-hb = fits_hb(flow_mean)
+quasistatic_mean = read_table(snakemake.input.quasistatic_mean)
+rate_G_max = snakemake.params.rate_G_max
+hb = fits_hb(flow_mean, quasistatic_mean, rate_G_max=rate_G_max)
 write_table(hb, snakemake.output.hb)
-write_table(fits_master(flow_mean, hb, statics), snakemake.output.master)
+master = fits_master(flow_mean, hb, statics, quasistatic_mean, rate_G_max=rate_G_max)
+write_table(master, snakemake.output.master)

@@ -1,0 +1,364 @@
+"""The LAMMPS jobs of the campaign, run by :mod:`analysis.launcher` in one LAMMPS process.
+
+``python -m analysis.jobs JOB --input in.X --var NAME VALUE ... [options]`` (under ``mpirun -n
+K`` on K ranks) drives LAMMPS through its Python module, with the SPG plugin loaded:
+
+- ``compress`` and ``statics`` run their input file as it is;
+- ``shear`` runs the set-up of ``in.shear`` and then the constant-rate shear in chunks of
+  ``--chunk-strain``: after each chunk a checkpoint, a progress line and the stop rule
+  (:func:`analysis.steady.steady_state` on sigma_xy); at the end the end state and the HDF5
+  time series with the stop rule's verdict;
+- ``quasistatic`` runs the set-up of ``in.quasistatic`` and then athermal quasi-static shear:
+  affine tilt steps of ``dgamma`` (the tilt flipped by one box length when it passes half of
+  it, as ``fix deform ... flip yes`` does), each followed by ``relax_step.lmp``; per step the
+  stress tensor, energy, contacts, net force and relaxation iterations; checkpoints, progress
+  and the stop rule every ``--chunk-strain``, and the HDF5 series at the end.
+
+Checkpointed jobs keep ``restart.lmp``, ``samples.txt`` and ``signature`` in ``--outdir``; a job
+resumes only a checkpoint whose signature (the hash of its start file and of every argument) is
+its own, and a resumed job decides to stop exactly where the uninterrupted one would: the chunk
+boundaries are fixed in strain and the rule sees the same samples.
+
+A job that fails prints ``<describe> failed: <reason>`` (LAMMPS's ERROR message, or the Python
+exception) and exits with status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from analysis.io import read_lammps_columns, write_timeseries
+from analysis.lammps_plugin import open_lammps
+from analysis.provenance import software_versions
+from analysis.steady import SteadyState, steady_state, stress_drops
+
+JOBS = ("compress", "statics", "shear", "quasistatic")
+
+#: Columns of a quasi-static series, one row per strain step (after its relaxation).
+QUASISTATIC_COLUMNS = (
+    "step", "strain", "sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy", "sigma_xz", "sigma_yz",
+    "energy", "Z", "fnorm", "iterations",
+)
+QUASISTATIC_UNITS = {"fnorm": "E* R^2", "iterations": "1"}
+
+
+class JobFailed(RuntimeError):
+    """A LAMMPS job failed; the message is the reason."""
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------------
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m analysis.jobs", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("job", choices=JOBS)
+    parser.add_argument("--input", required=True, help="LAMMPS input file")
+    parser.add_argument("--var", nargs="+", action="append", default=[],
+                        metavar="NAME VALUE", help="LAMMPS index variable and its values"
+                        " (repeatable)")
+    parser.add_argument("--describe", default="LAMMPS job", help="the job, for messages")
+    parser.add_argument("--outdir", help="run folder of a checkpointed job")
+    parser.add_argument("--start", help="start file whose content is part of the signature")
+    parser.add_argument("--h5", help="HDF5 time series to write (shear, quasistatic)")
+    parser.add_argument("--attrs", default="{}",
+                        help="JSON object of run attributes stored in the HDF5 file")
+    parser.add_argument("--chunk-strain", type=float, default=1.0,
+                        help="strain between checkpoints and stop-rule checks")
+    parser.add_argument("--precision", type=float, default=0.01,
+                        help="stop when the standard error of the steady mean <= precision |mean|")
+    parser.add_argument("--strain-steady-min", type=float, default=0.0)
+    parser.add_argument("--strain-max", type=float, default=1.0)
+    parser.add_argument("--strain-window", type=float, default=None,
+                        help="fixed steady window: the last STRAIN_WINDOW strain units")
+    args = parser.parse_args(argv)
+    if args.job in ("shear", "quasistatic"):
+        if not (args.outdir and args.h5):
+            parser.error(f"job {args.job} needs --outdir and --h5")
+    return args
+
+
+def check_stop_rule(args: argparse.Namespace) -> None:
+    """Raise ValueError, naming the argument, for a stop rule that cannot work."""
+    steady_state(np.arange(2.0), np.zeros(2), precision=args.precision,
+                 strain_steady_min=args.strain_steady_min, strain_max=args.strain_max,
+                 strain_window=args.strain_window)
+
+
+def signature(args: argparse.Namespace) -> str:
+    """Hash of the start file and of every argument: a checkpoint belongs to this run only."""
+    digest = hashlib.sha256()
+    if args.start:
+        digest.update(Path(args.start).read_bytes())
+    fields = {k: v for k, v in vars(args).items() if k not in ("describe",)}
+    digest.update(json.dumps(fields, sort_keys=True, default=str).encode())
+    return digest.hexdigest()
+
+
+# --------------------------------------------------------------------------------------------
+# The LAMMPS session
+# --------------------------------------------------------------------------------------------
+
+
+class Session:
+    """A LAMMPS instance with the plugin loaded; output to this process's standard output."""
+
+    def __init__(self, variables: Sequence[Sequence[str]]) -> None:
+        """``variables``: [name, value, ...] lists, as LAMMPS's ``-var`` takes them."""
+        cmdargs = ["-log", "none", "-nocite"]
+        for name, *values in variables:
+            cmdargs += ["-var", name, *values]
+        self.lmp = open_lammps(cmdargs)
+        self.rank = int(self.lmp.extract_setting("world_rank"))
+
+    def __call__(self, command: str) -> None:
+        self.lmp.command(command)
+
+    def file(self, path: str) -> None:
+        self.lmp.file(path)
+
+    def value(self, expression: str) -> float:
+        """The value of a LAMMPS equal-style expression (collective: every rank calls it)."""
+        self.lmp.command(f"variable launcher_tmp equal {expression}")
+        return float(self.lmp.extract_variable("launcher_tmp"))
+
+    def say(self, message: str) -> None:
+        """A line in the log, through LAMMPS so that it keeps its place among LAMMPS's output."""
+        self.lmp.command(f'print "{message}"')
+
+    @property
+    def step(self) -> int:
+        return int(self.lmp.extract_global("ntimestep"))
+
+    def checkpoint(self, outdir: Path, sig: str, samples: str | None = None) -> None:
+        """Restart file (and samples) written aside, then renamed, then the signature: a kill
+        never leaves a broken checkpoint, nor one that passes for another run's."""
+        self(f"write_restart {outdir}/restart.tmp")
+        if self.rank == 0:
+            os.replace(outdir / "restart.tmp", outdir / "restart.lmp")
+            if samples is not None:
+                _atomic_write_text(outdir / "samples.txt", samples)
+            _atomic_write_text(outdir / "signature", sig)
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def can_resume(args: argparse.Namespace) -> bool:
+    """Whether ``--outdir`` holds a checkpoint of this very run.
+
+    Read-only, so that every rank gives the same answer before LAMMPS starts: another run's
+    files are overwritten by this run's first checkpoint, and the signature, written after
+    each checkpoint, names the run the checkpoint belongs to.
+    """
+    outdir = Path(args.outdir)
+    stored = outdir / "signature"
+    files = [outdir / "restart.lmp", outdir / "samples.txt", stored]
+    return all(f.exists() for f in files) and stored.read_text() == signature(args)
+
+
+def _verdict_attrs(verdict: SteadyState) -> dict[str, Any]:
+    fields = asdict(verdict)
+    return {
+        "stop_reason": fields.pop("reason"),
+        **{f"steady_{k}" if not k.startswith("strain") else k: v for k, v in fields.items()},
+    }
+
+
+def _rule(args: argparse.Namespace, strain: np.ndarray, sigma: np.ndarray,
+          at_end: bool) -> SteadyState:
+    """The stop rule on the sigma_xy series; ``at_end``: the run reached strain_max (its last
+    sample may lie a little before it)."""
+    verdict = steady_state(
+        strain, sigma, precision=args.precision, strain_steady_min=args.strain_steady_min,
+        strain_max=args.strain_max, strain_window=args.strain_window,
+    )
+    if at_end and not verdict.stop:
+        verdict = replace(verdict, stop=True, reason="strain_max")
+    return verdict
+
+
+def _write_h5(args: argparse.Namespace, frame: pd.DataFrame, verdict: SteadyState,
+              extra: dict[str, Any], units: dict[str, str] | None = None) -> None:
+    attrs = {
+        **json.loads(args.attrs),
+        **_verdict_attrs(verdict),
+        **extra,
+        "stop_rule": {"precision": args.precision, "strain_steady_min": args.strain_steady_min,
+                      "strain_max": args.strain_max, "strain_window": args.strain_window,
+                      "chunk_strain": args.chunk_strain},
+        "versions": software_versions(),
+    }
+    write_timeseries(args.h5, frame, attrs, units=units)
+
+
+# --------------------------------------------------------------------------------------------
+# Jobs
+# --------------------------------------------------------------------------------------------
+
+
+def run_shear(session: Session, args: argparse.Namespace, resume: bool) -> None:
+    """Constant-rate shear in chunks until the stop rule or strain_max (see in.shear)."""
+    outdir = Path(args.outdir)
+    session.file(args.input)
+    rate = session.value("v_rate")
+    dt = session.value("dt")
+    chunk = max(1, math.ceil(args.chunk_strain / (rate * dt) - 1e-9))
+    nmax = math.ceil(args.strain_max / (rate * dt) - 1e-9)
+    session("variable wall0 timer")
+    step0 = session.step
+    while True:
+        if session.step < nmax:
+            session(f"run {min(chunk, nmax - session.step)}")
+            session.checkpoint(outdir, signature(args))
+        frame = read_lammps_columns(outdir / "samples.txt", step_column="TimeStep")
+        verdict = _rule(args, frame["strain"].to_numpy(), frame["sigma_xy"].to_numpy(),
+                        at_end=session.step >= nmax)
+        _progress(session, args, frame["strain"].iloc[-1], frame["sigma_xy"].iloc[-1], verdict,
+                  session.step - step0, nmax - session.step)
+        if verdict.stop or session.step >= nmax:
+            break
+    session(f"write_data {outdir}/final.data nocoeff")
+    session.say(f"shear: done, {session.step} steps, stopped by {verdict.reason}")
+    if session.rank == 0:
+        _write_h5(args, frame, verdict, {"dt": dt})
+        (outdir / "samples.txt").unlink()
+        (outdir / "restart.lmp").unlink(missing_ok=True)
+        (outdir / "signature").unlink(missing_ok=True)
+
+
+def _progress(session: Session, args: argparse.Namespace, strain: float, sigma: float,
+              verdict: SteadyState, done: int, left: int) -> None:
+    elapsed = _elapsed(session)
+    eta = elapsed * left / max(done, 1)
+    error = (f"{verdict.sem / abs(verdict.mean):.1%}"
+             if np.isfinite(verdict.sem) and verdict.mean != 0 else "n/a")
+    session.say(
+        f"progress: strain {strain:.3f} of at most {args.strain_max:g}, sigma_xy {sigma:.4e},"
+        f" steady from {verdict.strain_transient:.2f}, error {error}"
+        f" (target {args.precision:.1%}), wall {elapsed:.1f} s, at most {eta:.0f} s left"
+    )
+
+
+def _elapsed(session: Session) -> float:
+    session("variable wall timer")
+    return session.value("v_wall-v_wall0")
+
+
+def run_quasistatic(session: Session, args: argparse.Namespace, resume: bool) -> None:
+    """Athermal quasi-static shear: tilt steps, each relaxed, until the stop rule or
+    strain_max (see in.quasistatic and relax_step.lmp)."""
+    outdir = Path(args.outdir)
+    session.file(args.input)
+    dgamma = session.value("v_dgamma")
+    relax_setup = "include " + str(Path(args.input).with_name("relax_setup.lmp"))
+    relax_step = "include " + str(Path(args.input).with_name("relax_step.lmp"))
+    rows: list[list[float]] = []
+    if resume:
+        done = session.step  # the checkpoint stores the number of steps done as its time step
+        rows = np.loadtxt(outdir / "samples.txt", ndmin=2)[:done].tolist()
+        session.say(f"quasistatic: resumed from the checkpoint after {done} steps"
+                    f" (strain {done * dgamma:.4f})")
+    else:
+        session("reset_timestep 0")
+        session(relax_setup)
+        session(relax_step)
+        rows.append(_qs_sample(session, 0, 0.0))
+    chunk = max(1, round(args.chunk_strain / dgamma))
+    nmax = math.ceil(args.strain_max / dgamma - 1e-9)
+    session("variable wall0 timer")
+    k0 = len(rows) - 1
+    while True:
+        k = len(rows) - 1
+        if k < nmax:
+            session(relax_setup)  # renewed per chunk, so that a resumed run sets up alike
+            for k in range(k + 1, min(k + chunk, nmax) + 1):
+                session("change_box all xy delta $(v_dgamma*ly) remap")
+                if session.value("xy") > 0.5 * session.value("lx"):
+                    # the same lattice, tilted back by one box length: nothing moves
+                    session("change_box all xy final $(xy-lx)")
+                session("reset_timestep 0")
+                session(relax_step)
+                rows.append(_qs_sample(session, k, k * dgamma))
+            session(f"reset_timestep {k}")
+            session.checkpoint(outdir, signature(args), _rows_text(rows))
+        data = np.asarray(rows)
+        verdict = _rule(args, data[:, 1], data[:, 5], at_end=k >= nmax)
+        _progress(session, args, data[-1, 1], data[-1, 5], verdict, k - k0, nmax - k)
+        if verdict.stop or k >= nmax:
+            break
+    frame = pd.DataFrame(data, columns=QUASISTATIC_COLUMNS)
+    frame["step"] = frame["step"].astype(np.int64)
+    frame["iterations"] = frame["iterations"].astype(np.int64)
+    window = frame["strain"] >= verdict.strain_transient
+    drops = stress_drops(frame.loc[window, "sigma_xy"].to_numpy()) if window.sum() > 2 else None
+    extra = {
+        "dgamma": dgamma,
+        "n_events": drops.count if drops else 0,
+        "mean_drop": drops.mean_size if drops else float("nan"),
+        "max_drop": drops.max_size if drops else float("nan"),
+        "fnorm_max": float(frame["fnorm"].max()),
+        "ftol": session.value("v_ftol_now"),
+    }
+    session(f"write_data {outdir}/final.data nocoeff")
+    session.say(f"quasistatic: done, {k} steps, stopped by {verdict.reason}")
+    if session.rank == 0:
+        _write_h5(args, frame, verdict, extra, units=QUASISTATIC_UNITS)
+        for name in ("samples.txt", "restart.lmp", "signature"):
+            (outdir / name).unlink(missing_ok=True)
+
+
+def _qs_sample(session: Session, k: int, strain: float) -> list[float]:
+    values = [session.value(f"v_sigma_{c}") for c in ("xx", "yy", "zz", "xy", "xz", "yz")]
+    return [k, strain, *values, session.value("pe"), session.value("v_Z"),
+            session.value("fnorm"), session.step]
+
+
+def _rows_text(rows: list[list[float]]) -> str:
+    header = "# " + " ".join(QUASISTATIC_COLUMNS) + "\n"
+    return header + "".join(" ".join(f"{v:.17g}" for v in row) + "\n" for row in rows)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        if args.job in ("shear", "quasistatic"):
+            check_stop_rule(args)  # before any compute is spent
+        resume = can_resume(args) if args.outdir else False
+        if args.outdir:
+            Path(args.outdir).mkdir(parents=True, exist_ok=True)
+        session = Session([*args.var, ["resume", "1" if resume else "0"]])
+        if args.job == "shear":
+            run_shear(session, args, resume)
+        elif args.job == "quasistatic":
+            run_quasistatic(session, args, resume)
+        else:
+            session.file(args.input)
+    except Exception as error:  # noqa: BLE001 - every failure becomes the one-line message
+        reason = " ".join(str(error).split()) or type(error).__name__
+        message = f"{args.describe} failed: {reason}"
+        print(message, flush=True)
+        # a failure on one rank only would leave the others waiting in a collective call
+        os._exit(1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
