@@ -273,7 +273,7 @@ def run_quasistatic(session: Session, args: argparse.Namespace, resume: bool) ->
     rows: list[list[float]] = []
     if resume:
         done = session.step  # the checkpoint stores the number of steps done as its time step
-        rows = np.loadtxt(outdir / "samples.txt", ndmin=2)[:done].tolist()
+        rows = np.loadtxt(outdir / "samples.txt", ndmin=2)[: done + 1].tolist()  # steps 0..done
         session.say(f"quasistatic: resumed from the checkpoint after {done} steps"
                     f" (strain {done * dgamma:.4f})")
     else:
@@ -289,7 +289,8 @@ def run_quasistatic(session: Session, args: argparse.Namespace, resume: bool) ->
         k = len(rows) - 1
         if k < nmax:
             session(relax_setup)  # renewed per chunk, so that a resumed run sets up alike
-            for k in range(k + 1, min(k + chunk, nmax) + 1):
+            first = k + 1
+            for k in range(first, min(first - 1 + chunk, nmax) + 1):
                 session("change_box all xy delta $(v_dgamma*ly) remap")
                 if session.value("xy") > 0.5 * session.value("lx"):
                     # the same lattice, tilted back by one box length: nothing moves

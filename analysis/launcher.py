@@ -46,7 +46,8 @@ def failure_reason(log: Path, describe: str) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m analysis.launcher",
                                      description=__doc__.split("\n\n")[0])
-    parser.add_argument("--mpi", default="", help="MPI launcher and its options, e.g. 'mpirun -n 4'")
+    parser.add_argument("--mpi", default="",
+                        help="MPI launcher and its options, e.g. 'mpirun -n 4'")
     parser.add_argument("--log", required=True, type=Path, help="the job's log")
     parser.add_argument("--describe", default="LAMMPS job", help="the job, for messages")
     args, job = parser.parse_known_args(argv)
@@ -73,8 +74,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if status == 0:
         return 0
     shown = status if status > 0 else 128 - status  # killed by signal -status, as a shell says
-    print(f"{args.describe} failed (exit status {shown}): {failure_reason(args.log, args.describe)}",
-          file=sys.stderr, flush=True)
+    reason = failure_reason(args.log, args.describe)
+    print(f"{args.describe} failed (exit status {shown}): {reason}", file=sys.stderr, flush=True)
     return 1
 
 

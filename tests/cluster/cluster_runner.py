@@ -23,7 +23,10 @@ HERE = Path(__file__).resolve().parent
 BIN = Path(sys.executable).parent
 SNAKEMAKE = str(BIN / "snakemake")
 CONFIG = HERE / "config_cluster.yaml"
-TABLES = ["statics", "flow", "flow_mean", "fits_statics", "fits_hb", "fits_master"]
+TABLES = [
+    "statics", "quasistatic", "quasistatic_mean", "flow", "flow_mean", "fits_statics",
+    "fits_hb", "fits_master",
+]
 
 
 def load_config(path: Path = CONFIG) -> dict:
@@ -114,7 +117,7 @@ def wait_for(predicate: Callable[[], object], timeout: float, what: str) -> obje
 
 
 def lammps_pids(workdir: Path) -> list[int]:
-    """The LAMMPS processes (the wheel's lmp binary, every rank) working in ``workdir``."""
+    """The LAMMPS processes (``python -m analysis.jobs``, every rank) working in ``workdir``."""
     pids = []
     workdir = workdir.resolve()
     for proc in Path("/proc").iterdir():
@@ -125,7 +128,7 @@ def lammps_pids(workdir: Path) -> list[int]:
             cwd = (proc / "cwd").resolve()
         except OSError:
             continue
-        if argv and argv[0].endswith(b"/lammps/lmp") and b"-in" in argv and cwd == workdir:
+        if b"analysis.jobs" in argv and cwd == workdir:
             pids.append(int(proc.name))
     return pids
 

@@ -40,7 +40,7 @@ def failure_config(dt_safety: float) -> dict:
     config = load_config()
     config.update(campaign="failure", phi=[0.75, 0.85])
     config["shear"].update(
-        rates=[1.0e-4], chain_rates=False, strain_total=1, strain_steady=0.5,
+        rates=[1.0e-4], chain_rates=False, strain_max=1, strain_window=0.5,
         strain_step_max=0.1, dt_safety=dt_safety,
     )
     return config
@@ -67,12 +67,14 @@ def test_blow_up_fails_alone_and_the_fix_runs_only_what_is_missing(tmp_path: Pat
         ), output[-5000:]
         run = workdir / "results" / "failure" / "shear" / "law~power1.5" / "nearfield~none"
         run = run / f"phi~{phi}" / "rate_G~0.0001" / "seed~1"
-        for name in ("stress.txt", "final.data", "stress.h5"):
+        for name in ("final.data", "stress.h5"):
             assert not (run / name).exists(), name
-    # the statics did not wait for the failed runs, the flow tables were not made
-    for name in ("statics", "fits_statics"):
+    # the statics and quasi-static runs did not wait for the failed runs, the flow tables
+    # were not made
+    unaffected = {"statics", "fits_statics", "quasistatic", "quasistatic_mean"}
+    for name in unaffected:
         assert (tables / f"{name}.csv").exists(), name
-    for name in set(TABLES) - {"statics", "fits_statics"}:
+    for name in set(TABLES) - unaffected:
         assert not (tables / f"{name}.csv").exists(), name
     done = {path: path.stat().st_mtime_ns for path in workdir.rglob("*") if path.is_file()}
 
@@ -84,7 +86,7 @@ def test_blow_up_fails_alone_and_the_fix_runs_only_what_is_missing(tmp_path: Pat
     stats = result.stdout.split("Job stats:")[1].split("\n\n")[0]
     counts = dict(re.findall(r"^(\w+)\s+(\d+)$", stats, re.M))
     assert counts == {
-        "shear": "2", "timeseries": "2", "aggregate_flow": "1", "fit_flow": "1", "total": "6",
+        "shear": "2", "aggregate_flow": "1", "fit_flow": "1", "total": "4",
     }, stats
     for path, mtime in done.items():  # packings, statics and their tables stay as they were
         if "results" in path.parts and "shear" not in path.parts:

@@ -51,7 +51,7 @@ def interrupted(reference: Path, tmp_path: Path) -> Path:
     """The reference campaign without its low-rate run and what depends on it."""
     workdir = copy_workdir(reference, tmp_path / "campaign")
     low = run_dir(workdir, "cluster", "1e-06")
-    for name in ("stress.txt", "final.data", "stress.h5"):
+    for name in ("final.data", "stress.h5"):
         (low / name).unlink()
     for name in ("flow", "flow_mean", "fits_hb", "fits_master"):
         (workdir / "results" / "cluster" / "tables" / f"{name}.csv").unlink()
@@ -99,7 +99,7 @@ def assert_resumed_like_uninterrupted(workdir: Path, reference: Path) -> int:
     scale = np.abs(straight[STRESSES].to_numpy()).max()
     deviation = np.abs(resumed[STRESSES].to_numpy() - straight[STRESSES].to_numpy()).max()
     assert deviation <= SAMPLE_RTOL * scale, deviation / scale
-    steady_from = straight["strain"].max() - load_config()["shear"]["strain_steady"]
+    steady_from = straight["strain"].max() - load_config()["shear"]["strain_window"]
     for column in STRESSES:
         a = resumed.loc[resumed["strain"] >= steady_from, column].mean()
         b = straight.loc[straight["strain"] >= steady_from, column].mean()
@@ -117,7 +117,7 @@ def test_killed_lammps_continues_from_its_last_checkpoint(interrupted: Path, ref
     ), output[-3000:]
     low = run_dir(interrupted, "cluster", "1e-06")
     # nothing that looks complete, the checkpoint kept
-    assert not (low / "stress.txt").exists() and not (low / "final.data").exists()
+    assert not (low / "stress.h5").exists() and not (low / "final.data").exists()
     assert (low / "restart.lmp").exists() and (low / "samples.txt").exists()
     result = snakemake(*table_targets("cluster"), *RUN, cwd=interrupted)
     assert result.returncode == 0, result.stdout[-4000:]
@@ -135,7 +135,7 @@ def test_killed_workflow_reruns_only_what_is_missing(interrupted: Path, referenc
     stats = result.stdout.split("Job stats:")[1].split("\n\n")[0]
     counts = dict(re.findall(r"^(\w+)\s+(\d+)$", stats, re.M))
     assert counts == {
-        "shear": "1", "timeseries": "1", "aggregate_flow": "1", "fit_flow": "1", "total": "4",
+        "shear": "1", "aggregate_flow": "1", "fit_flow": "1", "total": "3",
     }, stats
     for path, mtime in before.items():
         assert path.stat().st_mtime_ns == mtime, f"{path} was made again"

@@ -30,7 +30,7 @@ from cluster_runner import (
 
 pytestmark = [pytest.mark.workflow, pytest.mark.slow]
 
-REMOTE_RULES = {"packing", "compress", "statics", "shear"}
+REMOTE_RULES = {"packing", "compress", "statics", "quasistatic", "shear"}
 
 
 @pytest.fixture(scope="module")

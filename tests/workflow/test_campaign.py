@@ -13,7 +13,10 @@ from analysis.io import read_timeseries
 
 pytestmark = [pytest.mark.workflow, pytest.mark.slow]
 
-TABLES = ["statics", "flow", "flow_mean", "fits_statics", "fits_hb", "fits_master"]
+TABLES = [
+    "statics", "quasistatic", "quasistatic_mean", "flow", "flow_mean", "fits_statics",
+    "fits_hb", "fits_master",
+]
 FIGURES = [
     "fig2_modulus",
     "fig3_contacts",
@@ -37,11 +40,20 @@ def campaign(tmp_path_factory) -> Path:
 def test_every_table_and_figure_is_made(campaign: Path):
     results = campaign / "results" / "tiny"
     for name in TABLES:
-        table = pd.read_csv(results / "tables" / f"{name}.csv")
-        # the tiny rates do not resolve a yield stress, which the master curves need
-        assert len(table) > 0 or name == "fits_master", name
+        assert len(pd.read_csv(results / "tables" / f"{name}.csv")) > 0, name
+    config = load_config(TINY)
+    # the quasi-static yield stress anchors an HB fit of every curve without Coulomb
+    # friction, and a master curve of every law
+    hb = pd.read_csv(results / "tables" / "fits_hb.csv")
+    held = hb[(hb["yield_source"] == "quasistatic") & (hb["quantity"] == "sigma")]
+    assert set(zip(held["law"], held["phi"].round(6), strict=True)) >= {
+        (law, round(phi, 6)) for law in config["laws"] for phi in config["phi"]
+    }
+    assert set(hb.loc[hb["nearfield"] == "mu", "yield_source"]) == {"free"}
     master = pd.read_csv(results / "tables" / "fits_master.csv")
-    assert {"law", "scaling", "quantity", "yield", "k", "m", "k_lo", "k_hi"} <= set(master)
+    assert {"law", "scaling", "quantity", "yield", "k", "m", "k_lo", "k_hi",
+            "yield_source"} <= set(master)
+    assert set(master["law"]) == set(config["laws"])
     for name in FIGURES:
         for ext in ("png", "pdf"):
             assert (results / "figures" / f"{name}.{ext}").stat().st_size > 1000
@@ -87,7 +99,10 @@ def test_steady_average_is_traceable_to_the_hdf5_file(campaign: Path):
         / "stress.h5"
     )
     frame, attrs = read_timeseries(path)
-    steady = frame["strain"] >= frame["strain"].max() - config["shear"]["strain_steady"]
+    # the stop rule put the start of the steady window into the file
+    assert row["strain_transient"] == attrs["strain_transient"]
+    assert attrs["stop_reason"] == row["stop_reason"]
+    steady = frame["strain"] >= attrs["strain_transient"]
     sigma = frame.loc[steady, "sigma_xy"].mean()
     n1 = (frame.loc[steady, "sigma_xx"] - frame.loc[steady, "sigma_yy"]).mean()
     assert row["sigma"] == pytest.approx(sigma, rel=1e-12)
@@ -95,7 +110,29 @@ def test_steady_average_is_traceable_to_the_hdf5_file(campaign: Path):
     assert attrs["law"] == "power1.5" and attrs["seed"] == row["seed"]
     assert attrs["config"]["campaign"] == "tiny"
     assert attrs["versions"]["lammps"].startswith("2025.7.22")
-    assert frame["strain"].iloc[-1] == pytest.approx(config["shear"]["strain_total"], rel=0.01)
+    end = frame["strain"].iloc[-1]
+    if attrs["stop_reason"] == "strain_max":
+        assert end == pytest.approx(config["shear"]["strain_max"], rel=0.01)
+    else:  # stopped at its precision: an error of at most precision x |mean|
+        assert attrs["stop_reason"] == "precision"
+        assert end < config["shear"]["strain_max"]
+        assert attrs["steady_sem"] <= config["shear"]["precision"] * abs(attrs["steady_mean"])
+
+
+def test_quasistatic_runs_record_their_protocol(campaign: Path):
+    """Every quasi-static run: per-step series, stress drops, and why it stopped."""
+    config = load_config(TINY)
+    qs = pd.read_csv(campaign / "results" / "tiny" / "tables" / "quasistatic.csv")
+    assert len(qs) == len(config["laws"]) * len(config["phi"]) * len(config["seeds"])
+    assert set(qs["stop_reason"]) <= {"precision", "strain_max"}
+    assert (qs["sigma_y"] > 0).all() and (qs["n_events"] > 0).all()
+    path = campaign / "results" / "tiny" / "quasistatic" / "law~power1.5" / "phi~0.85"
+    frame, attrs = read_timeseries(path / "seed~1" / "stress.h5")
+    dgamma = config["quasistatic"]["dgamma"]
+    np.testing.assert_allclose(np.diff(frame["strain"]), dgamma, rtol=1e-9)
+    assert (frame["fnorm"] <= 1.0001 * attrs["ftol"]).all()  # every step relaxed
+    assert attrs["relax"] == config["quasistatic"]["relax"]
+    assert attrs["config"]["quasistatic"] == config["quasistatic"]
 
 
 def test_report_has_every_figure_with_its_caption(campaign: Path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -45,19 +46,28 @@ def test_dry_run_lists_every_job(configfile: Path, tmp_path: Path):
     config = load_config(configfile)
     n_seeds, n_laws, n_phi = len(config["seeds"]), len(config["laws"]), len(config["phi"])
     assert counts["shear"] == expected_shear_runs(config)
-    assert counts["timeseries"] == counts["shear"]
+    assert "timeseries" not in counts  # each LAMMPS job writes its own HDF5 file
+    assert counts["quasistatic"] == n_seeds * n_laws * n_phi
     assert counts["packing"] == n_seeds
     assert counts["compress"] == n_seeds * n_laws
     assert counts["statics"] == n_seeds * n_laws * n_phi
     assert counts["modulus"] == n_laws * n_phi
     assert counts["figure"] == 7
-    for rule in ("aggregate_statics", "aggregate_flow", "fit_statics", "fit_flow", "all"):
+    for rule in ("aggregate_statics", "aggregate_quasistatic", "aggregate_flow", "fit_statics",
+                 "fit_flow", "all"):
         assert counts[rule] == 1
 
 
 def _drop(config: dict, key: str) -> dict:
     del config[key]
     return config
+
+
+def _set(section: str, **values) -> Callable[[dict], dict]:
+    def change(config: dict) -> dict:
+        return {**config, section: {**config[section], **values}}
+
+    return change
 
 
 BAD = {
@@ -79,6 +89,18 @@ BAD = {
         lambda c: {**c, "campaign": "x; rm -rf ~"},
         ["campaign", "does not match"],
     ),
+    "strain_step_zero": (_set("quasistatic", dgamma=0.0),
+                         ["dgamma", "less than or equal to the minimum of 0.0"]),
+    "strain_step_too_large": (_set("quasistatic", dgamma=0.05),
+                              ["dgamma", "0.05", "greater than or equal to the maximum of 0.05"]),
+    "precision_zero": (_set("shear", precision=0.0),
+                       ["precision", "less than or equal to the minimum of 0.0"]),
+    "steady_window_above_strain_max": (
+        _set("quasistatic", strain_steady_min=5.0, strain_max=1.0),
+        ["quasistatic.strain_steady_min", "must not exceed", "quasistatic.strain_max"],
+    ),
+    "unknown_relaxation": (_set("quasistatic", relax="bfgs"),
+                           ["relax", "'bfgs' is not one of", "fire", "cg", "overdamped"]),
     "nearfield_phi_not_in_phi": (
         lambda c: {**c, "nearfield": {**c["nearfield"], "ehd_phi": [0.80]}},
         ["nearfield.ehd_phi", "0.8", "not in 'phi'"],

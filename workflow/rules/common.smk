@@ -257,7 +257,14 @@ def rate_estar(wildcards, input):
     rate = float(wildcards.rate)
     if RATE_UNITS == "G":
         with open(input.modulus) as handle:
-            rate *= json.load(handle)["G"]
+            modulus = json.load(handle)["G"]
+        if not modulus > 0:
+            raise ValueError(
+                f"the modulus G of law={wildcards.law} phi={wildcards.phi} is {modulus} "
+                f"({input.modulus}): every stretch axis of every seed rearranged plastically, "
+                "so the rates in units of G cannot be set; use smaller statics.ddelta"
+            )
+        rate *= modulus
     return format(rate, ".10g")
 
 

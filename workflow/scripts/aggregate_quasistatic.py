@@ -1,4 +1,4 @@
-"""Snakemake adapter: every quasi-static run's HDF5 series -> quasistatic.csv, quasistatic_mean.csv."""
+"""Snakemake adapter: every quasi-static run's HDF5 series -> quasistatic(_mean).csv."""
 
 import logging
 
