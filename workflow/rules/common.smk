@@ -356,3 +356,92 @@ def all_moduli():
 
 def all_run_files(name):
     return [f"{RUN_DIR.format(**run)}/{name}" for run in flow_grid()]
+
+
+# ---- launcher arguments of each LAMMPS job
+
+
+def compress_params(wildcards):
+    return job_args(
+        "compress", "--input", f"{INPUTS}/in.compress",
+        inputs=INPUTS,
+        data_in=PACKING_LS.format(**wildcards),
+        law=law_args(wildcards.law),
+        target=PHIS,
+        outdir=res("packings/law~{law}/seed~{seed}").format(**wildcards),
+        dphi=config["packing"]["dphi"],
+        ftol_rel=config["packing"]["ftol_rel"],
+    )
+
+
+def statics_params(wildcards, input, output):
+    return job_args(
+        "statics", "--input", f"{INPUTS}/in.statics",
+        inputs=INPUTS,
+        data_in=input.packing,
+        law=law_args(wildcards.law),
+        ftol_rel=config["packing"]["ftol_rel"],
+        ddelta=config["statics"]["ddelta"],
+        dgamma=config["statics"]["dgamma"],
+        nsteps=config["statics"]["nsteps"],
+        out=output.protocol,
+        contacts=output.contacts,
+    )
+
+
+def quasistatic_params(wildcards, input):
+    """Launcher arguments of one quasi-static run."""
+    run_dir = QS_DIR.format(**wildcards)
+    attrs = {
+        "law": wildcards.law,
+        "phi": float(wildcards.phi),
+        "seed": int(wildcards.seed),
+        "n_particles": config["n_particles"],
+        "relax": QUASISTATIC["relax"],
+        "config": provenance("quasistatic"),
+    }
+    return job_args(
+        "quasistatic", "--input", f"{INPUTS}/in.quasistatic", "--outdir", run_dir,
+        "--start", input.packing, "--h5", f"{run_dir}/stress.h5",
+        "--attrs", json.dumps(attrs), *stop_rule_args(QUASISTATIC),
+        data_in=input.packing,
+        law=law_args(wildcards.law),
+        inputs=INPUTS,
+        dgamma=QUASISTATIC["dgamma"],
+        relax=QUASISTATIC["relax"],
+        ftol_rel=QUASISTATIC["ftol_rel"],
+        outdir=run_dir,
+    )
+
+
+def shear_params(wildcards, input):
+    """Launcher arguments of one shear run: its HDF5 attributes, stop rule, LAMMPS variables."""
+    run_dir = RUN_DIR.format(**wildcards)
+    rate = rate_estar(wildcards, input)
+    attrs = {
+        "law": wildcards.law,
+        "nearfield": wildcards.nearfield,
+        "phi": float(wildcards.phi),
+        "rate": float(wildcards.rate),
+        "rate_units": RATE_UNITS,
+        "seed": int(wildcards.seed),
+        "n_particles": config["n_particles"],
+        "rate_Estar": float(rate),
+        "config": provenance("shear", "nearfield"),
+    }
+    return job_args(
+        "shear", "--input", f"{INPUTS}/in.shear", "--outdir", run_dir,
+        "--start", input.start, "--h5", f"{run_dir}/stress.h5",
+        "--attrs", json.dumps(attrs), *stop_rule_args(SHEAR),
+        data_in=input.start,
+        law=law_args(wildcards.law),
+        nearfield=nearfield_args(wildcards.nearfield),
+        ghost_velocity=ghost_velocity(wildcards),
+        rate=rate,
+        strain_sample=SHEAR["strain_sample"],
+        strain_restart=SHEAR["strain_restart"],
+        dt_safety=SHEAR["dt_safety"],
+        strain_step_max=SHEAR["strain_step_max"],
+        fphi=SHEAR["fphi"],
+        outdir=run_dir,
+    )

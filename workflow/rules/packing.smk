@@ -21,19 +21,6 @@ rule packing:
         "../scripts/packing.py"
 
 
-def compress_params(wildcards):
-    return job_args(
-        "compress", "--input", f"{INPUTS}/in.compress",
-        inputs=INPUTS,
-        data_in=PACKING_LS.format(**wildcards),
-        law=law_args(wildcards.law),
-        target=PHIS,
-        outdir=res("packings/law~{law}/seed~{seed}").format(**wildcards),
-        dphi=config["packing"]["dphi"],
-        ftol_rel=config["packing"]["ftol_rel"],
-    )
-
-
 rule compress:
     input:
         data=PACKING_LS,
@@ -49,4 +36,4 @@ rule compress:
         describe=describe("compression", "law", "seed"),
         args=compress_params,
     shell:
-        "{LAUNCH} --log {log} --describe '{params.describe}' {params.args}"
+        f"{LAUNCH} --log {{log}} --describe '{{params.describe}}' {{params.args}}"

@@ -4,31 +4,6 @@
 # yield stress sigma_y that the fits and master curves are anchored at.
 
 
-def quasistatic_params(wildcards, input):
-    """Launcher arguments of one quasi-static run."""
-    run_dir = QS_DIR.format(**wildcards)
-    attrs = {
-        "law": wildcards.law,
-        "phi": float(wildcards.phi),
-        "seed": int(wildcards.seed),
-        "n_particles": config["n_particles"],
-        "relax": QUASISTATIC["relax"],
-        "config": provenance("quasistatic"),
-    }
-    return job_args(
-        "quasistatic", "--input", f"{INPUTS}/in.quasistatic", "--outdir", run_dir,
-        "--start", input.packing, "--h5", f"{run_dir}/stress.h5",
-        "--attrs", json.dumps(attrs), *stop_rule_args(QUASISTATIC),
-        data_in=input.packing,
-        law=law_args(wildcards.law),
-        inputs=INPUTS,
-        dgamma=QUASISTATIC["dgamma"],
-        relax=QUASISTATIC["relax"],
-        ftol_rel=QUASISTATIC["ftol_rel"],
-        outdir=run_dir,
-    )
-
-
 rule quasistatic:
     input:
         packing=PACKING,
@@ -51,4 +26,5 @@ rule quasistatic:
         describe=describe("quasi-static run", "law", "phi", "seed"),
         args=quasistatic_params,
     shell:
-        "{LAUNCH} --mpi '{params.mpi}' --log {log} --describe '{params.describe}' {params.args}"
+        f"{LAUNCH} --mpi '{{params.mpi}}' --log {{log}} --describe '{{params.describe}}'"
+        " {params.args}"

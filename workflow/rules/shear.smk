@@ -4,39 +4,6 @@
 # signature of its inputs).
 
 
-def shear_params(wildcards, input):
-    """Launcher arguments of one shear run: its HDF5 attributes, stop rule, LAMMPS variables."""
-    run_dir = RUN_DIR.format(**wildcards)
-    rate = rate_estar(wildcards, input)
-    attrs = {
-        "law": wildcards.law,
-        "nearfield": wildcards.nearfield,
-        "phi": float(wildcards.phi),
-        "rate": float(wildcards.rate),
-        "rate_units": RATE_UNITS,
-        "seed": int(wildcards.seed),
-        "n_particles": config["n_particles"],
-        "rate_Estar": float(rate),
-        "config": provenance("shear", "nearfield"),
-    }
-    return job_args(
-        "shear", "--input", f"{INPUTS}/in.shear", "--outdir", run_dir,
-        "--start", input.start, "--h5", f"{run_dir}/stress.h5",
-        "--attrs", json.dumps(attrs), *stop_rule_args(SHEAR),
-        data_in=input.start,
-        law=law_args(wildcards.law),
-        nearfield=nearfield_args(wildcards.nearfield),
-        ghost_velocity=ghost_velocity(wildcards),
-        rate=rate,
-        strain_sample=SHEAR["strain_sample"],
-        strain_restart=SHEAR["strain_restart"],
-        dt_safety=SHEAR["dt_safety"],
-        strain_step_max=SHEAR["strain_step_max"],
-        fphi=SHEAR["fphi"],
-        outdir=run_dir,
-    )
-
-
 rule shear:
     input:
         unpack(shear_inputs),
@@ -60,4 +27,5 @@ rule shear:
         describe=describe("shear run", "law", "nearfield", "phi", "rate", "seed"),
         args=shear_params,
     shell:
-        "{LAUNCH} --mpi '{params.mpi}' --log {log} --describe '{params.describe}' {params.args}"
+        f"{LAUNCH} --mpi '{{params.mpi}}' --log {{log}} --describe '{{params.describe}}'"
+        " {params.args}"

@@ -2,21 +2,6 @@
 # modulus from a quasi-static uniaxial stretch and a quasi-static shear.
 
 
-def statics_params(wildcards, input, output):
-    return job_args(
-        "statics", "--input", f"{INPUTS}/in.statics",
-        inputs=INPUTS,
-        data_in=input.packing,
-        law=law_args(wildcards.law),
-        ftol_rel=config["packing"]["ftol_rel"],
-        ddelta=config["statics"]["ddelta"],
-        dgamma=config["statics"]["dgamma"],
-        nsteps=config["statics"]["nsteps"],
-        out=output.protocol,
-        contacts=output.contacts,
-    )
-
-
 rule statics:
     input:
         packing=PACKING,
@@ -33,7 +18,7 @@ rule statics:
         describe=describe("statics", "law", "phi", "seed"),
         args=statics_params,
     shell:
-        "{LAUNCH} --log {log} --describe '{params.describe}' {params.args}"
+        f"{LAUNCH} --log {{log}} --describe '{{params.describe}}' {{params.args}}"
         " && rm -f {output.protocol}.ref.dump"
 
 

@@ -1,0 +1,501 @@
+"""Convergence of the zero-rate limit: the quasi-static yield stress sigma_y at small N.
+
+Shows, at one state point (default: Hertz, power1.5, phi = 0.85, seeds 1 and 2, N = 200, the
+default campaign's packings), that the campaign's quasi-static protocol (FIRE, strain step
+dgamma = 1e-3, net-force tolerance ftol_rel = 1e-4) is converged:
+
+1. halving the strain step (dgamma 1e-3 -> 5e-4) changes sigma_y by less than its error;
+2. tightening the force tolerance ten times (ftol_rel 1e-4 -> 1e-5) likewise;
+3. the relaxation: FIRE agrees with steepest descent (``overdamped``: the equation of motion
+   without flow, the faithful zero-rate dynamics) and with CG;
+
+every variant a real ``python -m analysis.launcher quasistatic`` job with the same stop rule
+(precision 0.05, strain_steady_min 1.0, strain_max 4), so that the errors are comparable. The
+seeds are combined: sigma_y = (s_1 + s_2) / 2 with the error sqrt(e_1^2 + e_2^2) / 2 (e_i the
+standard error of each run's steady mean). Each comparison prints diff = variant - campaign
+setting, |diff| / err_campaign and |diff| / sqrt(err_campaign^2 + err_variant^2) (the
+combined error), and PASS when |diff| <= 2 combined errors; also the strain up to which a
+variant follows the campaign setting's stress-strain path (the same minima, step by step), and
+the core-seconds (user + system CPU time of the job and its children) of every run.
+``--soft-law power5`` (or piecewise) repeats item 3 at a soft law.
+
+4. The dynamic route, from a finished campaign's tables (``--tables``, default
+   results/default/tables): for every (law, phi), the flow curve without near-field drag as
+   sigma(rate) / sigma_y at each rate (it should fall toward 1 as the rate drops), and whether
+   the 95% interval [yield_lo, yield_hi] of the Herschel-Bulkley fit with a free yield contains
+   the quasi-static sigma_y (if not: the bias free - sigma_y in units of
+   sqrt(stderr_free^2 + err_qs^2)).
+
+Run from the repository root, on an otherwise idle machine (the costs are CPU times, but two
+jobs run at once by default: ``--jobs 1`` for one)::
+
+    .venv/bin/python bench/quasistatic_convergence.py > bench/quasistatic_convergence.out 2>&1
+
+Run folders go to ``--workdir`` (default /tmp/quasistatic_convergence; ``--reuse`` keeps the
+finished runs there instead of running them again). ``--smoke`` runs every job to strain 0.02
+only (seconds), to check the script. A missing campaign packing is an error unless
+``--make-packings``, which builds it under the workdir with the campaign's recipe
+(config/config.yaml: Lubachevsky-Stillinger growth, then the compression through every phi
+of the campaign up to the target).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from analysis.io import read_table, read_timeseries  # noqa: E402
+
+INPUTS = ROOT / "lammps_inputs"
+
+#: The campaign's quasi-static setting and the variants, as (relax, dgamma, ftol_rel).
+VARIANTS: dict[str, tuple[str, float, float]] = {
+    "campaign": ("fire", 1e-3, 1e-4),
+    "dgamma/2": ("fire", 5e-4, 1e-4),
+    "ftol/10": ("fire", 1e-3, 1e-5),
+    "cg": ("cg", 1e-3, 1e-4),
+    "overdamped": ("overdamped", 1e-3, 1e-4),
+}
+#: (item, what, variant compared with the campaign setting)
+COMPARISONS = (
+    ("1", "strain step halved, dgamma 1e-3 -> 5e-4", "dgamma/2"),
+    ("2", "force tolerance 10x tighter, ftol_rel 1e-4 -> 1e-5", "ftol/10"),
+    ("3a", "FIRE vs steepest descent (overdamped)", "overdamped"),
+    ("3b", "FIRE vs CG", "cg"),
+)
+SOFT_VARIANTS = ("campaign", "cg", "overdamped")
+PASS_FACTOR = 2.0  # PASS when |diff| <= PASS_FACTOR x combined error
+PATH_TOL = 0.01  # same path while |sigma_xy - sigma_xy(campaign)| <= PATH_TOL |sigma_y|
+
+
+@dataclass
+class Run:
+    """One quasi-static job."""
+
+    law: str
+    phi: float
+    seed: int
+    variant: str
+    outdir: Path
+    packing: Path
+    result: dict = field(default_factory=dict)
+
+    @property
+    def setting(self) -> tuple[str, float, float]:
+        return VARIANTS[self.variant]
+
+
+def law_args(law: str) -> str:
+    """pair_style spg arguments of a law name: 'power1.5' -> 'power 1.5'."""
+    return "piecewise" if law == "piecewise" else f"power {law.removeprefix('power')}"
+
+
+def fmt(x: float) -> str:
+    """The campaign's spelling of a number in paths: 0.80 -> '0.8'."""
+    return format(float(x), ".6g")
+
+
+def atom_count(data: Path) -> int | None:
+    """The atom count of a LAMMPS data file (its header's "N atoms" line)."""
+    with data.open() as handle:
+        for line in handle:
+            words = line.split()
+            if len(words) == 2 and words[1] == "atoms":
+                return int(words[0])
+    return None
+
+
+def header() -> str:
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip() or "unknown"
+    dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain",
+                            "--untracked-files=no"], capture_output=True, text=True).stdout
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    return (f"# quasi-static convergence; date {now}; nproc {os.cpu_count()};"
+            f" load average (1, 5, 15 min) {load}; commit {commit}"
+            f"{' (uncommitted changes)' if dirty.strip() else ''}")
+
+
+# --------------------------------------------------------------------------------------------
+# Running the jobs
+# --------------------------------------------------------------------------------------------
+
+
+def launch_command(run: Run, stop: dict) -> list[str]:
+    relax, dgamma, ftol_rel = run.setting
+    attrs = {"law": run.law, "phi": run.phi, "seed": run.seed,
+             "n_particles": atom_count(run.packing),
+             "relax": relax, "variant": run.variant}
+    return [
+        sys.executable, "-m", "analysis.launcher", "--log", str(run.outdir / "lammps.log"),
+        "--describe", f"quasi-static {run.law} phi={fmt(run.phi)} seed={run.seed}"
+        f" {run.variant}", "quasistatic",
+        "--input", str(INPUTS / "in.quasistatic"), "--outdir", str(run.outdir),
+        "--start", str(run.packing), "--h5", str(run.outdir / "stress.h5"),
+        "--attrs", json.dumps(attrs),
+        "--chunk-strain", str(stop["chunk"]), "--precision", str(stop["precision"]),
+        "--strain-steady-min", str(stop["strain_steady_min"]),
+        "--strain-max", str(stop["strain_max"]),
+        "--var", "data_in", str(run.packing), "--var", "law", law_args(run.law),
+        "--var", "inputs", str(INPUTS), "--var", "dgamma", f"{dgamma:g}",
+        "--var", "relax", relax, "--var", "ftol_rel", f"{ftol_rel:g}",
+        "--var", "outdir", str(run.outdir),
+    ]
+
+
+def run_jobs(runs: list[Run], stop: dict, parallel: int, reuse: bool) -> None:
+    """Run the jobs, ``parallel`` at a time, recording the core-seconds of each
+    (os.wait4: user + system time of the launcher and of the job it waited for)."""
+    todo = []
+    for run in runs:
+        cost = run.outdir / "cost.json"
+        if reuse and cost.exists() and (run.outdir / "stress.h5").exists():
+            run.result = json.loads(cost.read_text()) | {"reused": True}
+        else:
+            shutil.rmtree(run.outdir, ignore_errors=True)
+            run.outdir.mkdir(parents=True)
+            todo.append(run)
+    # the slowest first, so that the two cores stay busy to the end
+    order = {"overdamped": 0, "dgamma/2": 1, "ftol/10": 2, "cg": 3, "campaign": 4}
+    todo.sort(key=lambda r: order[r.variant])
+    running: dict[int, tuple[Run, subprocess.Popen, float]] = {}
+    while todo or running:
+        while todo and len(running) < parallel:
+            run = todo.pop(0)
+            with (run.outdir / "launcher.err").open("w") as err:
+                proc = subprocess.Popen(launch_command(run, stop), cwd=ROOT,
+                                        stdout=subprocess.DEVNULL, stderr=err)
+            running[proc.pid] = (run, proc, time.monotonic())
+        pid, status, usage = os.wait4(-1, 0)
+        if pid not in running:
+            continue
+        run, proc, start = running.pop(pid)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        run.result = {"core_s": usage.ru_utime + usage.ru_stime,
+                      "wall_s": time.monotonic() - start, "returncode": proc.returncode}
+        if proc.returncode != 0:
+            message = (run.outdir / "launcher.err").read_text().strip()
+            print(f"# FAILED: {run.law} phi={fmt(run.phi)} seed={run.seed} {run.variant}:"
+                  f" {message}", flush=True)
+        (run.outdir / "cost.json").write_text(json.dumps(run.result))
+
+
+def read_run(run: Run) -> None:
+    """Add the stop rule's verdict and the run's statistics to ``run.result``."""
+    path = run.outdir / "stress.h5"
+    if run.result.get("returncode", 0) != 0 or not path.exists():
+        run.result |= {"sigma_y": math.nan, "err": math.nan}
+        return
+    frame, attrs = read_timeseries(path)
+    window = frame["strain"] >= attrs["strain_transient"]
+    run.result |= {
+        "sigma_y": float(attrs["steady_mean"]),
+        "err": float(attrs["steady_sem"]),
+        "strain_transient": float(attrs["strain_transient"]),
+        "strain_steady": float(attrs["strain_steady"]),
+        "strain_end": float(frame["strain"].iloc[-1]),
+        "stop_reason": str(attrs["stop_reason"]),
+        "n_events": int(attrs["n_events"]),
+        "iterations": float(frame["iterations"].iloc[1:].mean()),
+        "iterations_steady": float(frame.loc[window, "iterations"].mean()),
+        "fnorm_over_ftol": float(attrs["fnorm_max"]) / float(attrs["ftol"]),
+    }
+    run.result["series"] = (frame["strain"].to_numpy(), frame["sigma_xy"].to_numpy())
+
+
+def same_path_strain(run: Run, reference: Run) -> float:
+    """Strain up to which ``run`` follows the reference's sigma_xy(strain) within PATH_TOL x
+    |sigma_y| (at the reference's strains; the end of the shorter run if it never leaves)."""
+    if "series" not in run.result or "series" not in reference.result:
+        return math.nan
+    s_ref, y_ref = reference.result["series"]
+    s, y = run.result["series"]
+    end = min(s_ref[-1], s[-1])
+    keep = s_ref <= end + 1e-12
+    s_ref, y_ref = s_ref[keep], y_ref[keep]
+    y_at = np.interp(s_ref, s, y)
+    scale = abs(reference.result["sigma_y"]) if math.isfinite(reference.result["sigma_y"]) \
+        else np.abs(y_ref).max()
+    off = np.nonzero(np.abs(y_at - y_ref) > PATH_TOL * scale)[0]
+    return float(s_ref[off[0]]) if off.size else float(end)
+
+
+# --------------------------------------------------------------------------------------------
+# Packings
+# --------------------------------------------------------------------------------------------
+
+
+def make_packing(law: str, seed: int, phi: float, workdir: Path, notes: list) -> Path:
+    """The campaign's packing recipe (config/config.yaml) under ``workdir``."""
+    import yaml
+
+    from analysis.io import write_lammps_data
+    from analysis.packing import jammed_packing
+
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    base = workdir / "packings"
+    target = base / f"law~{law}" / f"seed~{seed}" / f"phi~{fmt(phi)}" / "packing.data"
+    if target.exists():
+        return target
+    start = time.monotonic()
+    ls = base / f"seed~{seed}" / "ls.data"
+    if not ls.exists():
+        packing = jammed_packing(n=config["n_particles"], polydispersity=config["polydispersity"],
+                                 distribution=config["radius_distribution"], seed=seed,
+                                 growth_rate=config["packing"]["growth_rate"])
+        ls.parent.mkdir(parents=True, exist_ok=True)
+        write_lammps_data(ls, packing.positions, packing.radii, packing.box_length,
+                          comment=f"Lubachevsky-Stillinger packing, seed {seed},"
+                          f" phi {packing.phi:.6f}")
+    phis = sorted(float(p) for p in config["phi"] if float(p) <= phi + 1e-12)
+    outdir = base / f"law~{law}" / f"seed~{seed}"
+    command = [sys.executable, "-m", "analysis.launcher", "--log", str(outdir / "compress.log"),
+               "--describe", f"compression {law} seed {seed}", "compress",
+               "--input", str(INPUTS / "in.compress"), "--var", "inputs", str(INPUTS),
+               "--var", "data_in", str(ls), "--var", "law", law_args(law),
+               "--var", "target", *(fmt(p) for p in phis), "--var", "outdir", str(outdir),
+               "--var", "dphi", str(config["packing"]["dphi"]),
+               "--var", "ftol_rel", str(config["packing"]["ftol_rel"])]
+    outdir.mkdir(parents=True, exist_ok=True)
+    subprocess.run(command, cwd=ROOT, check=True)
+    notes.append(f"{target} built here ({time.monotonic() - start:.0f} s wall)")
+    return target
+
+
+def packing_for(args: argparse.Namespace, law: str, seed: int, notes: list) -> Path:
+    path = (args.packings / f"law~{law}" / f"seed~{seed}" / f"phi~{fmt(args.phi)}"
+            / "packing.data")
+    if path.exists():
+        return path
+    if not args.make_packings:
+        sys.exit(f"no packing {path}: run the campaign first, or pass --make-packings")
+    notes.append(f"{path} missing")
+    return make_packing(law, seed, args.phi, args.workdir, notes)
+
+
+# --------------------------------------------------------------------------------------------
+# Report
+# --------------------------------------------------------------------------------------------
+
+
+def combined(runs: list[Run]) -> tuple[float, float]:
+    """Seed mean of sigma_y and its error sqrt(sum e_i^2) / n."""
+    values = np.array([r.result["sigma_y"] for r in runs])
+    errors = np.array([r.result["err"] for r in runs])
+    return float(values.mean()), float(np.sqrt(np.sum(errors**2)) / len(runs))
+
+
+def print_runs(runs: list[Run]) -> None:
+    print(f"{'variant':>10} {'seed':>4} {'sigma_y':>11} {'err':>9} {'err%':>5}"
+          f" {'transient':>9} {'window':>6} {'end':>5} {'stop':>10} {'events':>6}"
+          f" {'iter/step':>9} {'fmax/ftol':>9} {'core_s':>7} {'wall_s':>7} {'core_s/strain':>13}")
+    for r in runs:
+        x = r.result
+        if not math.isfinite(x["sigma_y"]):
+            print(f"{r.variant:>10} {r.seed:>4}  (no result)")
+            continue
+        print(f"{r.variant:>10} {r.seed:>4} {x['sigma_y']:11.4e} {x['err']:9.2e}"
+              f" {100 * x['err'] / abs(x['sigma_y']):5.1f} {x['strain_transient']:9.3f}"
+              f" {x['strain_steady']:6.3f} {x['strain_end']:5.2f} {x['stop_reason']:>10}"
+              f" {x['n_events']:6d} {x['iterations']:9.1f} {x['fnorm_over_ftol']:9.2f}"
+              f" {x['core_s']:7.1f} {x['wall_s']:7.1f} {x['core_s'] / x['strain_end']:13.2f}"
+              f"{'  (reused)' if x.get('reused') else ''}")
+
+
+def print_comparisons(by_variant: dict[str, list[Run]], comparisons: tuple) -> list[str]:
+    base_value, base_err = combined(by_variant["campaign"])
+    base_cost = sum(r.result["core_s"] for r in by_variant["campaign"])
+    print(f"campaign setting (fire, dgamma 1e-3, ftol_rel 1e-4), seeds combined:"
+          f" sigma_y = {base_value:.4e} +- {base_err:.2e} ({100 * base_err / base_value:.1f}%),"
+          f" {base_cost:.0f} core-s")
+    print(f"criterion: PASS if |diff| <= {PASS_FACTOR:g} x combined error,"
+          " combined = sqrt(err_campaign^2 + err_variant^2) (the variants treated as"
+          " independent runs: conservative where they share part of their path);"
+          f" 'same path to' = the strain up to which each seed's sigma_xy stays within"
+          f" {PATH_TOL:.0%} of sigma_y of the campaign setting's")
+    print(f"{'item':>4} {'comparison':<52} {'sigma_y':>11} {'err':>9} {'diff':>10}"
+          f" {'diff%':>6} {'|d|/err_c':>9} {'|d|/comb':>8} {'verdict':>7}"
+          f" {'same path to':>14} {'core_s':>7} {'cost x':>6}")
+    verdicts = []
+    for item, what, variant in comparisons:
+        if variant not in by_variant:
+            continue
+        value, err = combined(by_variant[variant])
+        diff = value - base_value
+        comb = math.hypot(base_err, err)
+        ok = abs(diff) <= PASS_FACTOR * comb
+        verdict = "PASS" if ok else ("FAIL" if math.isfinite(diff) else "n/a")
+        paths = " ".join(f"{same_path_strain(r, b):.3f}" for r, b in
+                         zip(by_variant[variant], by_variant["campaign"], strict=True))
+        cost = sum(r.result["core_s"] for r in by_variant[variant])
+        print(f"{item:>4} {what:<52} {value:11.4e} {err:9.2e} {diff:+10.2e}"
+              f" {100 * diff / base_value:+6.1f} {abs(diff) / base_err:9.2f}"
+              f" {abs(diff) / comb:8.2f} {verdict:>7} {paths:>14} {cost:7.0f}"
+              f" {cost / base_cost:6.2f}")
+        verdicts.append(f"{item} {verdict}")
+    print(f"resolution: with these errors a systematic shift is detectable only above about"
+          f" {PASS_FACTOR * math.sqrt(2) * base_err / base_value:.0%} of sigma_y"
+          f" ({PASS_FACTOR:g} x sqrt(2) x the relative error)")
+    return verdicts
+
+
+def state_point(args: argparse.Namespace, law: str, variants: tuple, comparisons: tuple,
+                stop: dict, notes: list) -> list[str]:
+    runs = []
+    for seed in args.seeds:
+        packing = packing_for(args, law, seed, notes)
+        for variant in variants:
+            outdir = (args.workdir / f"law~{law}" / f"phi~{fmt(args.phi)}" / f"seed~{seed}"
+                      / variant.replace("/", "_"))
+            runs.append(Run(law, args.phi, seed, variant, outdir, packing))
+    run_jobs(runs, stop, args.jobs, args.reuse)
+    for run in runs:
+        read_run(run)
+    by_variant = {v: [r for r in runs if r.variant == v] for v in variants}
+    print(f"\n## {law}, phi = {fmt(args.phi)}, seeds {', '.join(map(str, args.seeds))}"
+          f" (packings: {runs[0].packing.parent.parent.parent})")
+    print("per run (transient, window, end: strain; iter/step: relaxation iterations per"
+          " strain step; fmax/ftol: largest net force after a step / tolerance):")
+    print_runs([r for v in variants for r in by_variant[v]])
+    print()
+    verdicts = print_comparisons(by_variant, comparisons)
+    total = sum(r.result["core_s"] for r in runs)
+    print(f"total {total:.0f} core-s for {len(runs)} runs")
+    return [f"{law} {v}" for v in verdicts]
+
+
+# --------------------------------------------------------------------------------------------
+# Item 4: the dynamic route, from the campaign's tables
+# --------------------------------------------------------------------------------------------
+
+
+def dynamic_route(tables: Path) -> None:
+    print(f"\n## 4. dynamic route, from {tables}")
+    names = ("flow_mean.csv", "fits_hb.csv", "quasistatic_mean.csv")
+    missing = [n for n in names if not (tables / n).exists()]
+    if missing:
+        print(f"tables missing: {', '.join(missing)} (the campaign has not finished there)")
+        return
+    flow = read_table(tables / "flow_mean.csv")
+    fits = read_table(tables / "fits_hb.csv")
+    qs = read_table(tables / "quasistatic_mean.csv")
+    flow = flow[(flow["nearfield"] == "none") & (flow["mu"] == 0)]
+    sigma_fits = fits[(fits["nearfield"] == "none") & (fits["mu"] == 0)
+                      & (fits["quantity"] == "sigma")]
+    rates = sorted({float(f"{r:.1g}") for r in flow["rate_G"]}, reverse=True)
+    print("sigma(rate) / sigma_y, nearfield none, at eta_s gdot / G = "
+          + ", ".join(f"{r:g}" for r in rates)
+          + " (error of the ratio from both errors; * a seed ordered, left out of the fits);"
+          " monotone: the ratio falls with every decade of rate;"
+          " free HB fit: yield [95% interval] and whether it contains the quasi-static"
+          " sigma_y; z = (yield_free - sigma_y) / sqrt(stderr_free^2 + err_qs^2);"
+          " chi2: reduced chi^2 of the free / held (yield = sigma_y) fits")
+    cols = " ".join(f"{'r=' + format(r, 'g'):>15}" for r in rates)
+    print(f"{'law':>9} {'phi':>4} {'sigma_y':>10} {'err%':>5} {cols} {'mono':>4}"
+          f" {'free yield [95%]':>34} {'in':>3} {'z':>6} {'chi2 free/held':>15}  notes")
+    n_in = n_rows = 0
+    for _, q in qs.sort_values(["law", "phi"]).iterrows():
+        law, phi, sy, ey = q["law"], float(q["phi"]), float(q["sigma_y"]), float(q["sigma_y_err"])
+        curve = flow[(flow["law"] == law) & np.isclose(flow["phi"], phi)]
+        cells, ratios = [], []
+        for rate in rates:
+            row = curve[np.isclose(curve["rate_G"], rate, rtol=0.3)]
+            if row.empty:
+                cells.append(f"{'-':>15}")
+                continue
+            s, es = float(row["sigma"].iloc[0]), float(row["sigma_err"].iloc[0])
+            ratio = s / sy
+            eratio = abs(ratio) * math.hypot(es / s, ey / sy)
+            ratios.append(ratio)
+            mark = "*" if bool(row["ordered"].iloc[0]) else " "
+            cells.append(f"{ratio:8.3f}+-{eratio:5.3f}{mark}")
+        mono = "yes" if len(ratios) > 1 and all(np.diff(ratios) < 0) else "no"
+        free = sigma_fits[(sigma_fits["law"] == law) & np.isclose(sigma_fits["phi"], phi)
+                          & (sigma_fits["yield_source"] == "free")]
+        held = sigma_fits[(sigma_fits["law"] == law) & np.isclose(sigma_fits["phi"], phi)
+                          & (sigma_fits["yield_source"] == "quasistatic")]
+        fit_text, inside, z, chi2, note = f"{'(no fit)':>34}", "-", math.nan, "", ""
+        if not free.empty:
+            f = free.iloc[0]
+            y, lo, hi = float(f["yield"]), float(f["yield_lo"]), float(f["yield_hi"])
+            fit_text = f"{y:10.3e} [{lo:10.3e}, {hi:10.3e}]"
+            if math.isfinite(y):
+                n_rows += 1
+                contained = lo <= sy <= hi
+                n_in += contained
+                inside = "yes" if contained else "NO"
+                z = (y - sy) / math.hypot(float(f["yield_stderr"]), ey)
+            note = str(f["reason"]) if isinstance(f["reason"], str) else ""
+            chi2 = f"{float(f['chi2_red']):.2g}"
+        if not held.empty:
+            chi2 += f"/{float(held.iloc[0]['chi2_red']):.2g}"
+        print(f"{law:>9} {fmt(phi):>4} {sy:10.3e} {100 * ey / sy:5.1f} {' '.join(cells)}"
+              f" {mono:>4} {fit_text:>34} {inside:>3} {z:+6.1f} {chi2:>15}  {note}")
+    print(f"free-yield 95% interval contains the quasi-static sigma_y: {n_in} of {n_rows}"
+          " curves with a fit")
+
+
+# --------------------------------------------------------------------------------------------
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--law", default="power1.5")
+    parser.add_argument("--phi", type=float, default=0.85)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--soft-law", nargs="*", default=[],
+                        help="laws at which item 3 is repeated (e.g. power5 piecewise)")
+    parser.add_argument("--packings", type=Path, default=ROOT / "results/default/packings")
+    parser.add_argument("--tables", type=Path, default=ROOT / "results/default/tables")
+    parser.add_argument("--workdir", type=Path, default=Path("/tmp/quasistatic_convergence"))
+    parser.add_argument("--jobs", type=int, default=2, help="jobs at once")
+    parser.add_argument("--reuse", action="store_true", help="keep finished runs of workdir")
+    parser.add_argument("--make-packings", action="store_true",
+                        help="build a missing packing under workdir (campaign recipe)")
+    parser.add_argument("--precision", type=float, default=0.05)
+    parser.add_argument("--strain-steady-min", type=float, default=1.0)
+    parser.add_argument("--strain-max", type=float, default=4.0)
+    parser.add_argument("--smoke", action="store_true", help="every job to strain 0.02 only")
+    parser.add_argument("--skip-runs", action="store_true", help="item 4 only")
+    args = parser.parse_args()
+    stop = {"precision": args.precision, "strain_steady_min": args.strain_steady_min,
+            "strain_max": args.strain_max, "chunk": 0.25}
+    if args.smoke:
+        stop |= {"strain_steady_min": 0.0, "strain_max": 0.02, "chunk": 0.01}
+        args.workdir = args.workdir / "smoke"
+    print(header())
+    print(f"# stop rule of every run: precision {stop['precision']:g}, strain_steady_min"
+          f" {stop['strain_steady_min']:g}, strain_max {stop['strain_max']:g}, checks every"
+          f" {stop['chunk']:g} strain; {args.jobs} job(s) at once; runs in {args.workdir}"
+          f"{'; SMOKE MODE' if args.smoke else ''}")
+    summary, notes = [], []
+    start = time.monotonic()
+    if not args.skip_runs:
+        summary += state_point(args, args.law, tuple(VARIANTS), COMPARISONS, stop, notes)
+        for law in args.soft_law:
+            soft = tuple(c for c in COMPARISONS if c[2] in SOFT_VARIANTS)
+            summary += state_point(args, law, SOFT_VARIANTS, soft, stop, notes)
+    dynamic_route(args.tables)
+    for note in notes:
+        print(f"# note: {note}")
+    print(f"\nsummary: {'; '.join(summary) if summary else 'no runs'};"
+          f" wall {time.monotonic() - start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
