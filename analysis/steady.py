@@ -535,6 +535,29 @@ def _check_positive(name: str, value: float, allow_zero: bool = False) -> float:
     return value
 
 
+def first_crossing(values: np.ndarray, max_fraction: float = MAX_TRANSIENT_FRACTION) -> int:
+    """Index where the series first reaches the mean of its second half (from either side).
+
+    A start-up never ends before it: the elastic loading of a quasi-static run from a relaxed
+    packing (sigma_xy from about 0 up to sigma_y over a strain of a few sigma_y / G) or the
+    relaxation of a chained run from the higher stress of the previous rate. Noise makes the
+    statistical-inefficiency rule of :func:`detect_transient` miss a start-up that is short
+    against the series, so :func:`steady_state` starts its window at the later of the two.
+    Capped at ``max_fraction`` of the series, as the transient is.
+    """
+    data = _as_1d("values", values)
+    n = data.size
+    if n < 2:
+        return 0
+    level = float(data[n // 2 :].mean())
+    side = np.sign(data[0] - level)
+    if side == 0:
+        return 0
+    crossed = np.flatnonzero(np.sign(data - level) != side)
+    first = int(crossed[0]) if crossed.size else n
+    return min(first, int(max_fraction * n))
+
+
 def steady_state(
     strain: np.ndarray,
     values: np.ndarray,
@@ -546,9 +569,9 @@ def steady_state(
 ) -> SteadyState:
     """Steady mean of a running sheared series, its error, and whether the run may stop.
 
-    The steady window is ``values[t0:]`` with t0 = :func:`detect_transient` (``strain_window``
-    None), or the last ``strain_window`` strain units, ``strain >= strain[-1] - strain_window``
-    (to a relative 1e-9). On the window of n samples with spacing dgamma,
+    The steady window is ``values[t0:]`` with t0 the later of :func:`detect_transient` and
+    :func:`first_crossing` (``strain_window`` None), or the last ``strain_window`` strain
+    units, ``strain >= strain[-1] - strain_window`` (to a relative 1e-9). On the window of n samples with spacing dgamma,
 
         mean = sum x_i / n,   sem = sqrt(g var / n),   correlation_strain = g dgamma,
 
@@ -617,7 +640,8 @@ def steady_state(
     n = strain.size
     at_max = n > 0 and strain[-1] >= strain_max * (1.0 - STRAIN_MAX_RTOL)
     if strain_window is None:
-        start = detect_transient(values) if n >= MIN_STOP_SAMPLES else 0
+        start = (max(detect_transient(values), first_crossing(values))
+                 if n >= MIN_STOP_SAMPLES else 0)
     else:
         cut = strain[-1] - strain_window - STRAIN_MAX_RTOL * strain_window if n else 0.0
         start = int(np.searchsorted(strain, cut, side="left"))

@@ -507,6 +507,12 @@ def _n_rate_cut(group: pd.DataFrame, rate_G_max: float | None) -> int:
     return int(np.sum(group["rate_G"].to_numpy(dtype=float) > rate_G_max))
 
 
+def _offset_min(quantity: str) -> float:
+    """Lower bound of a free yield or master-curve offset: 0 for the shear stress; none for
+    N1 and -N2, whose zero-rate values may honestly be zero or of either sign."""
+    return 0.0 if quantity == "sigma" else -np.inf
+
+
 def _weighted_fit(fit: Any, x: np.ndarray, y: np.ndarray, err: np.ndarray,
                   **kwargs: Any) -> FitResult:
     sigma = err if np.all(np.isfinite(err) & (err > 0)) else None
@@ -615,14 +621,16 @@ def fits_hb(
             reason = ""
             try:
                 _require_points(x, y, min_points)
-                result = _weighted_fit(fit_herschel_bulkley, x, y, err)
+                result = _weighted_fit(fit_herschel_bulkley, x, y, err,
+                                       yield_min=_offset_min(quantity))
             except FitError as error:
                 reason = str(error)
             row = curve | {"quantity": quantity, "yield_source": "free"}
             rows.append(row | _fit_record(result, _PARAMS_FLOW, reason, stderr=True) | counts)
             if anchored:
                 row = curve | {"quantity": quantity, "yield_source": "quasistatic"}
-                rows.append(row | _held_fit(x, y, err, held, quantity, min_points) | counts)
+                # the held fit has one parameter less, so one point less will do
+                rows.append(row | _held_fit(x, y, err, held, quantity, min_points - 1) | counts)
     columns = [*CURVE_KEYS, "quantity", "yield_source"]
     for name in _PARAMS_FLOW:
         columns += [name, f"{name}_lo", f"{name}_hi"]
@@ -812,7 +820,8 @@ def fits_master(
             try:
                 _require_points(x, y, min_points)
                 offset = 1.0 if quantity == "sigma" else None
-                result = _weighted_fit(fit_master_curve, x, y, err, offset=offset)
+                result = _weighted_fit(fit_master_curve, x, y, err, offset=offset,
+                                       offset_min=_offset_min(quantity))
             except FitError as error:
                 reason = str(error)
             record = _fit_record(result, ("offset", "k", "m"), reason)

@@ -118,8 +118,9 @@ def test_fig5_flow_curves(campaign, legacy, with_qs):
         assert fits(ax) == fits(ax, style) and not no_data(ax)
     # power1.5: the ordered top rate of phi = 0.70 is an extra (hollow) series
     assert len(rows[0, 0].containers) == len(PHIS) + 1 and fits(rows[0, 0]) == len(PHIS)
-    # power3: phi = 0.90 has only three rates, hence no fit
-    assert len(rows[1, 0].containers) == len(PHIS) and fits(rows[1, 0]) == len(PHIS) - 1
+    # power3: phi = 0.90 has only three rates: enough for the held fit (k, m), not the free one
+    expected = len(PHIS) if with_qs else len(PHIS) - 1
+    assert len(rows[1, 0].containers) == len(PHIS) and fits(rows[1, 0]) == expected
     assert [ax.get_title() for ax in rows[:, 0]] == ["$n=1.5$", "$n=3$", "$n=5$"]
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert (plots.QUASISTATIC_LABEL in labels) is with_qs

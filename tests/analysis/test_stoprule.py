@@ -7,6 +7,7 @@ import pytest
 from scipy.signal import lfilter
 from scipy.stats import trim_mean
 
+from analysis import steady
 from analysis.errors import InvalidValueError, ShapeMismatchError
 from analysis.steady import (
     DRIFT_Z_MAX,
@@ -355,3 +356,24 @@ def test_bad_arguments_name_themselves(call, name):
     with pytest.raises(InvalidValueError) as info:
         call()
     assert info.value.name == name and name in str(info.value)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_window_never_includes_the_elastic_loading(seed):
+    """Quasi-static start-up: a linear rise from 0 to the plateau over 5% of the series, then
+    large noise; the window starts at or after the end of the rise, so its mean is unbiased."""
+    rng = np.random.default_rng(seed)
+    n, rise = 1000, 50
+    strain = np.arange(n) * 1e-3
+    values = np.minimum(np.arange(n) / rise, 1.0) + 0.4 * rng.standard_normal(n)
+    assert steady.first_crossing(values) <= rise + 20
+    result = steady_state(strain, values, precision=0.5, strain_steady_min=0.1, strain_max=1.0)
+    assert result.strain_transient >= strain[steady.first_crossing(values)]
+    assert abs(result.mean - 1.0) < 3 * result.sem
+
+
+def test_first_crossing_from_above_and_never():
+    falling = np.array([5.0, 4.0, 3.0, 1.0, 0.9, 1.1, 1.0, 0.95, 1.0, 1.02])
+    assert steady.first_crossing(falling) == 3
+    assert steady.first_crossing(np.ones(10)) == 0
+    assert steady.first_crossing(np.linspace(0.0, 1.0, 10)) == 5  # capped at half

@@ -248,7 +248,7 @@ def test_fits_hb_held_at_quasistatic_recovers_k_and_m(flow, qs_mean):
     assert len(fits[fits["yield_source"] == "free"]) == 3 * len(
         flow.groupby(["law", "nearfield", "mu", "phi"]))
     ok = held[held["reason"] == ""]
-    assert len(ok) == len(held) - 3  # power3, phi = 0.90 has three rates
+    assert len(ok) == len(held)  # three rates (power3, phi = 0.90) do for two parameters
     truth = np.array([true_hb(r.law, r.phi, r.quantity, r.nearfield) for r in
                       ok.itertuples()])
     for i, name in enumerate(("yield", "k", "m")):
