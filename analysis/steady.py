@@ -571,7 +571,8 @@ def steady_state(
 
     The steady window is ``values[t0:]`` with t0 the later of :func:`detect_transient` and
     :func:`first_crossing` (``strain_window`` None), or the last ``strain_window`` strain
-    units, ``strain >= strain[-1] - strain_window`` (to a relative 1e-9). On the window of n samples with spacing dgamma,
+    units, ``strain >= strain[-1] - strain_window`` (to a relative 1e-9). On the window of n
+    samples with spacing dgamma,
 
         mean = sum x_i / n,   sem = sqrt(g var / n),   correlation_strain = g dgamma,
 
