@@ -668,8 +668,9 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
 
     With ``quasistatic_mean``: the quasi-static sigma_y (filled, interval
     :func:`analysis.tables.held_interval`) and, beside it (hollow, phi - phi_c x 1.04), the
-    free Herschel-Bulkley yield of sigma of the ``nearfield`` curves with its 95% interval.
-    Without: the free-fit values alone (filled). phi_c of each law from
+    free Herschel-Bulkley yield of sigma of the ``nearfield`` curves with its 95% interval;
+    a free yield whose interval reaches zero is drawn as an upper bound (hollow downward
+    triangle at the top of the interval). Without: the free-fit values alone (filled). phi_c of each law from
     :func:`analysis.tables.critical_phi` (the fixed-exponent G fit, else the free one); laws
     without phi_c are left out.
     """
@@ -684,7 +685,7 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
     laws = _law_order((list(rows["law"]) if len(rows) else [])
                       + (list(qs["law"]) if qs is not None else []))
     styles = _law_styles(laws)
-    drawn_qs = drawn_free = False
+    drawn_qs = drawn_free = drawn_bound = False
     for law in laws:
         phi_c = tbl.critical_phi(fits_statics, law) if len(fits_statics) else float("nan")
         if not np.isfinite(phi_c):
@@ -700,12 +701,21 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
             label = None if drawn is not None else label
         data = rows[rows["law"] == law].sort_values("phi") if len(rows) else rows
         if len(data):
-            x = data["phi"].to_numpy(dtype=float) - phi_c
+            x = (data["phi"].to_numpy(dtype=float) - phi_c) * (1.04 if qs is not None else 1.0)
             y = data["yield"].to_numpy(dtype=float)
-            err = np.nan_to_num(np.abs(data["yield_hi"].to_numpy(dtype=float) - y))
-            drawn = _errorbar(ax, x * (1.04 if qs is not None else 1.0), y, err, label=label,
+            hi = data["yield_hi"].to_numpy(dtype=float)
+            # a free yield whose interval reaches zero is only an upper bound: drawn as one
+            # (a downward triangle at the top of its interval), not as a value on a log axis
+            resolved = data["yield_lo"].to_numpy(dtype=float) > 0
+            err = np.nan_to_num(np.abs(hi - y))
+            drawn = _errorbar(ax, x[resolved], y[resolved], err[resolved], label=label,
                               hollow=qs is not None, **styles[law])
             drawn_free |= drawn is not None
+            label = None if drawn is not None else label
+            style = {**styles[law], "marker": "v"}
+            bound = _errorbar(ax, x[~resolved], hi[~resolved], None, label=label,
+                              hollow=True, **style)
+            drawn_bound |= bound is not None
     ax.set_xscale("log")
     ax.set_yscale("log")
     _log_ticks(ax.xaxis)
@@ -718,10 +728,15 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
     if drawn_qs and drawn_free:
         extra.append(Line2D([], [], color="k", marker="o", linestyle="none", markersize=4,
                             markerfacecolor="none", label="HB fit, yield free"))
+    if drawn_bound:
+        extra.append(Line2D([], [], color="k", marker="v", linestyle="none", markersize=4,
+                            markerfacecolor="none",
+                            label="HB fit, yield free: upper bound\n(its interval reaches 0)"))
     handles, labels = ax.get_legend_handles_labels()
-    if handles:
+    if handles:  # beside the panel: the points fill it from corner to corner
         ax.legend(handles + extra, labels + [h.get_label() for h in extra],
-                  fontsize="x-small", frameon=False)
+                  fontsize="x-small", frameon=False, loc="upper left",
+                  bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     _no_data(ax)
     return ax
 
@@ -730,8 +745,8 @@ def figS2_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
                        quasistatic_mean: pd.DataFrame | None = None) -> Figure:
     """Supplementary figure: sigma_y versus phi - phi_c for each law (one panel): the
     quasi-static values with the free-fit ones beside them (:func:`plot_yield_stress`)."""
-    fig, axes = _grid(1, 1)
-    plot_yield_stress(fits_hb, fits_statics, ax=axes[0, 0], quasistatic_mean=quasistatic_mean)
+    fig = Figure(figsize=(PANEL_SIZE[0] * 1.8, PANEL_SIZE[1]), layout="constrained")
+    plot_yield_stress(fits_hb, fits_statics, ax=fig.add_subplot(), quasistatic_mean=quasistatic_mean)
     return fig
 
 
@@ -786,4 +801,20 @@ def make_figure(name: str, tables: Mapping[str, pd.DataFrame]) -> Figure:
     if missing:
         raise KeyError(f"figure {name!r} needs tables {missing}")
     optional = {t: tables[t] for t in OPTIONAL_TABLES.get(name, ()) if t in tables}
-    return function(*(tables[t] for t in needed), **optional)
+    fig = function(*(tables[t] for t in needed), **optional)
+    for ax in fig.axes:
+        for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
+            if scale == "log":
+                _readable_log(axis)
+    return fig
+
+
+def _readable_log(axis: Any) -> None:
+    """Tick labels that never crowd: on a log axis spanning less than two decades, 1-2-5
+    labels in plain numbers (:func:`_log_ticks`), on a wider one the decades alone (the
+    minor labels that matplotlib adds to short axes, "6 x 10^0", would overlap)."""
+    lo, hi = sorted(axis.get_view_interval())
+    if lo > 0 and np.log10(hi / lo) < 2.0:
+        _log_ticks(axis)
+    else:
+        axis.set_minor_formatter(ticker.NullFormatter())

@@ -35,10 +35,12 @@ quasistatic:                 # zero-rate limit: the yield stress sigma_y of ever
 
 shear:
   rate_units: G              # rates below are eta_s*gdot/G, G from the statics
-  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4]  # the zero-rate end is the quasi-static run
+  # the zero-rate end of each curve is the quasi-static run; half-decade steps below 1e-2
+  # give the Herschel-Bulkley fits five points (fits.hb_rate_G_max)
+  rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4]
   strain_max: 5              # stop here at the latest (paper: 100) ...
   strain_steady_min: 2       # ... or once the steady window is this long and
-  precision: 0.02            # the error of its mean is at most 2% of it
+  precision: 0.05            # the error of its mean is at most 5% of it
   strain_window: null        # null: window from the detected transient; 3: the last 3 strain units
   strain_sample: 0.02        # strain between two stress samples
   strain_restart: 0.5        # strain between checkpoints and stop-rule checks
@@ -57,4 +59,5 @@ ordering:
   threshold: 0.15            # layering score S(k_y)/N (disordered: ~3/N) above which a run is kept out of the fits
 
 fits:
-  hb_rate_G_max: null        # highest eta_s*gdot/G of the HB and master-curve fits (null: all)
+  hb_rate_G_max: 1.0e-2      # highest eta_s*gdot/G of the HB and master-curve fits: above
+                             # it the stress saturates (the drag acts on the non-affine motion)

@@ -60,4 +60,4 @@ ordering:
   threshold: 0.05            # S(k_y)/N of a disordered packing is ~1/N
 
 fits:
-  hb_rate_G_max: null
+  hb_rate_G_max: 1.0e-2      # HB and master-curve fits over 1e-5 ... 1e-2 (saturation above)
