@@ -617,7 +617,6 @@ def _fit_offset_power(
     sigma: Any,
     offset: float | None,
     x_name: str,
-    offset_min: float = 0.0,
 ) -> FitResult:
     free = ([0] if offset is None else []) + [1, 2]
     x, y, s = _prepare(x, y, sigma, len(free), model, x_name)
@@ -657,9 +656,7 @@ def _fit_offset_power(
                         [0.0, 0.0, 1.0]])
         return out, jac
 
-    if offset is None:
-        start[0] = max(start[0], offset_min)
-    lower = np.array([offset_min if offset is None else -np.inf, 0.0, 0.0])
+    lower = np.array([0.0 if offset is None else -np.inf, 0.0, 0.0])
     upper = np.array([np.inf, np.inf, 2.0])
     return _run(model, x, y, s, internal, free, start, lower, upper, public=public)
 
@@ -670,7 +667,6 @@ def fit_herschel_bulkley(
     sigma: np.ndarray | None = None,
     yield_fixed: float | None = None,
     yield_fixed_err: float | None = None,
-    yield_min: float = 0.0,
 ) -> FitResult:
     """Fit a Herschel-Bulkley law y = yield + k rate^m.
 
@@ -692,9 +688,6 @@ def fit_herschel_bulkley(
         cov + (D/2)(D/2)^T (linear propagation by central differences: half the spread in
         quadrature, with the k-m correlation it induces), and the 95% intervals are
         recomputed from it with the same t quantile.
-    yield_min
-        Lower bound of a free yield: 0 for a yield stress; -inf for the normal-stress
-        differences, which may be zero or of either sign at zero rate.
 
     Returns
     -------
@@ -713,8 +706,7 @@ def fit_herschel_bulkley(
     """
     if yield_fixed_err is not None and yield_fixed is None:
         raise InvalidValueError("yield_fixed_err", yield_fixed_err, "needs yield_fixed")
-    result = _fit_offset_power("herschel_bulkley", rate, y, sigma, yield_fixed, "rate",
-                               yield_min)
+    result = _fit_offset_power("herschel_bulkley", rate, y, sigma, yield_fixed, "rate")
     if yield_fixed_err is None or yield_fixed_err == 0:
         return result
     if not (np.isfinite(yield_fixed_err) and yield_fixed_err > 0):
@@ -738,7 +730,6 @@ def fit_master_curve(
     y: np.ndarray,
     sigma: np.ndarray | None = None,
     offset: float | None = None,
-    offset_min: float = 0.0,
 ) -> FitResult:
     """Fit a master curve y = offset + k x^m (e.g. sigma/sigma_y = 1 + k (eta_s gdot/G)^m).
 
@@ -751,9 +742,7 @@ def fit_master_curve(
     sigma
         Shape (n,): standard deviations of y, or None.
     offset
-        Hold the offset fixed (1 for sigma / sigma_y); free (>= ``offset_min``) by default.
-    offset_min
-        Lower bound of a free offset (-inf for the normal-stress differences).
+        Hold the offset fixed (1 for sigma / sigma_y); free (>= 0) by default.
 
     Returns
     -------
@@ -764,7 +753,7 @@ def fit_master_curve(
     ------
     As :func:`fit_herschel_bulkley`.
     """
-    return _fit_offset_power("master_curve", x, y, sigma, offset, "x", offset_min)
+    return _fit_offset_power("master_curve", x, y, sigma, offset, "x")
 
 
 def experimental_master_curve(x: np.ndarray) -> np.ndarray:

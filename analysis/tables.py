@@ -507,12 +507,6 @@ def _n_rate_cut(group: pd.DataFrame, rate_G_max: float | None) -> int:
     return int(np.sum(group["rate_G"].to_numpy(dtype=float) > rate_G_max))
 
 
-def _offset_min(quantity: str) -> float:
-    """Lower bound of a free yield or master-curve offset: 0 for the shear stress; none for
-    N1 and -N2, whose zero-rate values may honestly be zero or of either sign."""
-    return 0.0 if quantity == "sigma" else -np.inf
-
-
 def _weighted_fit(fit: Any, x: np.ndarray, y: np.ndarray, err: np.ndarray,
                   **kwargs: Any) -> FitResult:
     sigma = err if np.all(np.isfinite(err) & (err > 0)) else None
@@ -621,8 +615,7 @@ def fits_hb(
             reason = ""
             try:
                 _require_points(x, y, min_points)
-                result = _weighted_fit(fit_herschel_bulkley, x, y, err,
-                                       yield_min=_offset_min(quantity))
+                result = _weighted_fit(fit_herschel_bulkley, x, y, err)
             except FitError as error:
                 reason = str(error)
             row = curve | {"quantity": quantity, "yield_source": "free"}
@@ -820,8 +813,7 @@ def fits_master(
             try:
                 _require_points(x, y, min_points)
                 offset = 1.0 if quantity == "sigma" else None
-                result = _weighted_fit(fit_master_curve, x, y, err, offset=offset,
-                                       offset_min=_offset_min(quantity))
+                result = _weighted_fit(fit_master_curve, x, y, err, offset=offset)
             except FitError as error:
                 reason = str(error)
             record = _fit_record(result, ("offset", "k", "m"), reason)
