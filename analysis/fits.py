@@ -692,7 +692,7 @@ def fit_herschel_bulkley(
     Returns
     -------
     FitResult
-        Model ``herschel_bulkley; free parameters (yield, k, m) or (k, m). Units: yield as y,
+        Model ``herschel_bulkley``; free parameters (yield, k, m) or (k, m). Units: yield as y,
         k as y / rate^m, m dimensionless. With ``yield_fixed_err``, ``fixed_err`` holds it.
 
     Raises

@@ -214,7 +214,7 @@ def main() -> None:
     pd.set_option("display.max_rows", 500)
 
     n_m = measured["n_particles"]
-    print(f"{machine_line()}; measured: campaign {campaign!r} ({results}), N = {n_m}, "
+    print(f"{machine_line()}; measured: campaign {campaign!r} (results/{campaign}), N = {n_m}, "
           f"{len(runs)} shear runs (LAMMPS loop times) and {len(qs_runs)} quasi-static runs "
           "(Snakemake benchmark wall seconds), one core per job")
     frame = pd.DataFrame(runs)

@@ -32,7 +32,7 @@ jobs run at once by default: ``--jobs 1`` for one)::
     .venv/bin/python bench/quasistatic_convergence.py > bench/quasistatic_convergence.out 2>&1
 
 Run folders go to ``--workdir`` (default /tmp/quasistatic_convergence; ``--reuse`` keeps the
-finished runs there instead of running them again). ``--smoke`` runs every job to strain 0.02
+finished runs there instead of running them again). ``--smoke`` runs every job to strain 0.005
 only (seconds), to check the script. A missing campaign packing is an error unless
 ``--make-packings``, which builds it under the workdir with the campaign's recipe
 (config/config.yaml: Lubachevsky-Stillinger growth, then the compression through every phi
@@ -311,10 +311,16 @@ def print_runs(runs: list[Run]) -> None:
             continue
         print(f"{r.variant:>10} {r.seed:>4} {x['sigma_y']:11.4e} {x['err']:9.2e}"
               f" {100 * x['err'] / abs(x['sigma_y']):5.1f} {x['strain_transient']:9.3f}"
-              f" {x['strain_steady']:6.3f} {x['strain_end']:5.2f} {x['stop_reason']:>10}"
+              f" {x['strain_steady']:6.3f} {x['strain_end']:5.3f} {x['stop_reason']:>10}"
               f" {x['n_events']:6d} {x['iterations']:9.1f} {x['fnorm_over_ftol']:9.2f}"
               f" {x['core_s']:7.1f} {x['wall_s']:7.1f} {x['core_s'] / x['strain_end']:13.2f}"
               f"{'  (reused)' if x.get('reused') else ''}")
+
+
+def seed_z(run: Run, reference: Run) -> float:
+    """|sigma_y difference| / combined error of one seed."""
+    a, b = run.result, reference.result
+    return abs(a["sigma_y"] - b["sigma_y"]) / math.hypot(a["err"], b["err"])
 
 
 def print_comparisons(by_variant: dict[str, list[Run]], comparisons: tuple) -> list[str]:
@@ -326,11 +332,12 @@ def print_comparisons(by_variant: dict[str, list[Run]], comparisons: tuple) -> l
     print(f"criterion: PASS if |diff| <= {PASS_FACTOR:g} x combined error,"
           " combined = sqrt(err_campaign^2 + err_variant^2) (the variants treated as"
           " independent runs: conservative where they share part of their path);"
+          " 'per seed': |diff| / combined error of each seed alone;"
           f" 'same path to' = the strain up to which each seed's sigma_xy stays within"
           f" {PATH_TOL:.0%} of sigma_y of the campaign setting's")
     print(f"{'item':>4} {'comparison':<52} {'sigma_y':>11} {'err':>9} {'diff':>10}"
           f" {'diff%':>6} {'|d|/err_c':>9} {'|d|/comb':>8} {'verdict':>7}"
-          f" {'same path to':>14} {'core_s':>7} {'cost x':>6}")
+          f" {'per seed':>10} {'same path to':>14} {'core_s':>7} {'cost x':>6}")
     verdicts = []
     for item, what, variant in comparisons:
         if variant not in by_variant:
@@ -339,13 +346,16 @@ def print_comparisons(by_variant: dict[str, list[Run]], comparisons: tuple) -> l
         diff = value - base_value
         comb = math.hypot(base_err, err)
         ok = abs(diff) <= PASS_FACTOR * comb
-        verdict = "PASS" if ok else ("FAIL" if math.isfinite(diff) else "n/a")
+        verdict = "n/a" if not math.isfinite(diff / comb) else ("PASS" if ok else "FAIL")
+        per_seed = " ".join(
+            f"{seed_z(r, b):.2f}"
+            for r, b in zip(by_variant[variant], by_variant["campaign"], strict=True))
         paths = " ".join(f"{same_path_strain(r, b):.3f}" for r, b in
                          zip(by_variant[variant], by_variant["campaign"], strict=True))
         cost = sum(r.result["core_s"] for r in by_variant[variant])
         print(f"{item:>4} {what:<52} {value:11.4e} {err:9.2e} {diff:+10.2e}"
               f" {100 * diff / base_value:+6.1f} {abs(diff) / base_err:9.2f}"
-              f" {abs(diff) / comb:8.2f} {verdict:>7} {paths:>14} {cost:7.0f}"
+              f" {abs(diff) / comb:8.2f} {verdict:>7} {per_seed:>10} {paths:>14} {cost:7.0f}"
               f" {cost / base_cost:6.2f}")
         verdicts.append(f"{item} {verdict}")
     print(f"resolution: with these errors a systematic shift is detectable only above about"
@@ -401,14 +411,16 @@ def dynamic_route(tables: Path) -> None:
     print("sigma(rate) / sigma_y, nearfield none, at eta_s gdot / G = "
           + ", ".join(f"{r:g}" for r in rates)
           + " (error of the ratio from both errors; * a seed ordered, left out of the fits);"
-          " monotone: the ratio falls with every decade of rate;"
+          " mono: the ratio falls at every lower rate;"
           " free HB fit: yield [95% interval] and whether it contains the quasi-static"
-          " sigma_y; z = (yield_free - sigma_y) / sqrt(stderr_free^2 + err_qs^2);"
+          " sigma_y (Student's t with n - 3 degrees of freedom, n the fitted rates: t = 12.7"
+          " for n = 4, so a wide interval); z = (yield_free - sigma_y) /"
+          " sqrt(stderr_free^2 + err_qs^2), normal errors, |z| > 2 a bias the interval hides;"
           " chi2: reduced chi^2 of the free / held (yield = sigma_y) fits")
-    cols = " ".join(f"{'r=' + format(r, 'g'):>15}" for r in rates)
+    cols = " ".join(f"{'r=' + format(r, 'g'):>13}" for r in rates)
     print(f"{'law':>9} {'phi':>4} {'sigma_y':>10} {'err%':>5} {cols} {'mono':>4}"
-          f" {'free yield [95%]':>34} {'in':>3} {'z':>6} {'chi2 free/held':>15}  notes")
-    n_in = n_rows = 0
+          f" {'free yield [95%]':>34} {'n':>2} {'in':>3} {'z':>6} {'chi2 free/held':>15}  notes")
+    n_in = n_rows = n_mono = n_bias = 0
     for _, q in qs.sort_values(["law", "phi"]).iterrows():
         law, phi, sy, ey = q["law"], float(q["phi"]), float(q["sigma_y"]), float(q["sigma_y_err"])
         curve = flow[(flow["law"] == law) & np.isclose(flow["phi"], phi)]
@@ -416,20 +428,22 @@ def dynamic_route(tables: Path) -> None:
         for rate in rates:
             row = curve[np.isclose(curve["rate_G"], rate, rtol=0.3)]
             if row.empty:
-                cells.append(f"{'-':>15}")
+                cells.append(f"{'-':>13}")
                 continue
             s, es = float(row["sigma"].iloc[0]), float(row["sigma_err"].iloc[0])
             ratio = s / sy
             eratio = abs(ratio) * math.hypot(es / s, ey / sy)
             ratios.append(ratio)
             mark = "*" if bool(row["ordered"].iloc[0]) else " "
-            cells.append(f"{ratio:8.3f}+-{eratio:5.3f}{mark}")
+            cells.append(f"{f'{ratio:.3g}+-{eratio:.2g}{mark}':>13}")
         mono = "yes" if len(ratios) > 1 and all(np.diff(ratios) < 0) else "no"
+        n_mono += mono == "yes"
         free = sigma_fits[(sigma_fits["law"] == law) & np.isclose(sigma_fits["phi"], phi)
                           & (sigma_fits["yield_source"] == "free")]
         held = sigma_fits[(sigma_fits["law"] == law) & np.isclose(sigma_fits["phi"], phi)
                           & (sigma_fits["yield_source"] == "quasistatic")]
         fit_text, inside, z, chi2, note = f"{'(no fit)':>34}", "-", math.nan, "", ""
+        npts = "-"
         if not free.empty:
             f = free.iloc[0]
             y, lo, hi = float(f["yield"]), float(f["yield_lo"]), float(f["yield_hi"])
@@ -440,14 +454,17 @@ def dynamic_route(tables: Path) -> None:
                 n_in += contained
                 inside = "yes" if contained else "NO"
                 z = (y - sy) / math.hypot(float(f["yield_stderr"]), ey)
+                n_bias += abs(z) > 2
             note = str(f["reason"]) if isinstance(f["reason"], str) else ""
             chi2 = f"{float(f['chi2_red']):.2g}"
+            npts = str(int(f["n_points"])) if math.isfinite(float(f["n_points"])) else "-"
         if not held.empty:
             chi2 += f"/{float(held.iloc[0]['chi2_red']):.2g}"
         print(f"{law:>9} {fmt(phi):>4} {sy:10.3e} {100 * ey / sy:5.1f} {' '.join(cells)}"
-              f" {mono:>4} {fit_text:>34} {inside:>3} {z:+6.1f} {chi2:>15}  {note}")
-    print(f"free-yield 95% interval contains the quasi-static sigma_y: {n_in} of {n_rows}"
-          " curves with a fit")
+              f" {mono:>4} {fit_text:>34} {npts:>2} {inside:>3} {z:+6.1f} {chi2:>15}  {note}")
+    print(f"ratio falling at every lower rate: {n_mono} of {len(qs)} curves; free-yield 95%"
+          f" interval contains the quasi-static sigma_y: {n_in} of {n_rows} curves with a fit;"
+          f" |z| > 2: {n_bias} of {n_rows}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -460,6 +477,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--soft-law", nargs="*", default=[],
                         help="laws at which item 3 is repeated (e.g. power5 piecewise)")
+    parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS),
+                        help="variants at the main state point (campaign always included)")
     parser.add_argument("--packings", type=Path, default=ROOT / "results/default/packings")
     parser.add_argument("--tables", type=Path, default=ROOT / "results/default/tables")
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/quasistatic_convergence"))
@@ -470,13 +489,14 @@ def main() -> None:
     parser.add_argument("--precision", type=float, default=0.05)
     parser.add_argument("--strain-steady-min", type=float, default=1.0)
     parser.add_argument("--strain-max", type=float, default=4.0)
-    parser.add_argument("--smoke", action="store_true", help="every job to strain 0.02 only")
+    parser.add_argument("--smoke", action="store_true", help="every job to strain 0.005 only")
     parser.add_argument("--skip-runs", action="store_true", help="item 4 only")
+    parser.add_argument("--skip-tables", action="store_true", help="items 1-3 only")
     args = parser.parse_args()
     stop = {"precision": args.precision, "strain_steady_min": args.strain_steady_min,
             "strain_max": args.strain_max, "chunk": 0.25}
     if args.smoke:
-        stop |= {"strain_steady_min": 0.0, "strain_max": 0.02, "chunk": 0.01}
+        stop |= {"strain_steady_min": 0.0, "strain_max": 0.005, "chunk": 0.005}
         args.workdir = args.workdir / "smoke"
     print(header())
     print(f"# stop rule of every run: precision {stop['precision']:g}, strain_steady_min"
@@ -486,11 +506,13 @@ def main() -> None:
     summary, notes = [], []
     start = time.monotonic()
     if not args.skip_runs:
-        summary += state_point(args, args.law, tuple(VARIANTS), COMPARISONS, stop, notes)
+        variants = tuple(v for v in VARIANTS if v == "campaign" or v in args.variants)
+        summary += state_point(args, args.law, variants, COMPARISONS, stop, notes)
         for law in args.soft_law:
             soft = tuple(c for c in COMPARISONS if c[2] in SOFT_VARIANTS)
             summary += state_point(args, law, SOFT_VARIANTS, soft, stop, notes)
-    dynamic_route(args.tables)
+    if not args.skip_tables:
+        dynamic_route(args.tables)
     for note in notes:
         print(f"# note: {note}")
     print(f"\nsummary: {'; '.join(summary) if summary else 'no runs'};"

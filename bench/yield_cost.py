@@ -69,7 +69,7 @@ def main() -> None:
     qs_runs = pd.DataFrame(measured_quasistatic_runs(results, logs, bench))
     n = int(measured["n_particles"])
 
-    print(f"{machine_line()}; measured: campaign {campaign!r} ({results}), N = {n}: "
+    print(f"{machine_line()}; measured: campaign {campaign!r} (results/{campaign}), N = {n}: "
           f"{len(qs_runs)} quasi-static runs (benchmark wall seconds), {len(runs)} shear runs "
           "(LAMMPS loop times, stop-rule statistics), tables quasistatic_mean, fits_hb "
           "(quasi-static-anchored sigma fits), statics")
