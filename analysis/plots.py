@@ -366,6 +366,16 @@ def _curve_rows(flow_mean: pd.DataFrame, law: str, nearfield: str, mu: float | N
     return flow_mean[mask].sort_values("rate_Estar")
 
 
+def _fitted(data: pd.DataFrame, fit: pd.Series | None) -> np.ndarray:
+    """Mask of the points inside a fit's rate range (``rate_G_max`` of the fit tables): a fit
+    line is drawn where it was fitted, not extrapolated into the saturated high rates."""
+    keep = np.ones(len(data), dtype=bool)
+    limit = float(fit.get("rate_G_max", np.nan)) if fit is not None else np.nan
+    if np.isfinite(limit) and "rate_G" in data.columns:
+        keep = data["rate_G"].to_numpy(dtype=float) <= limit * (1 + 1e-9)
+    return keep
+
+
 def _draw_curve(ax: Axes, data: pd.DataFrame, quantity: str, fit: pd.Series | None,
                 style: dict[str, Any], label: str | None, hollow_all: bool = False,
                 quasistatic: float = float("nan")) -> None:
@@ -381,7 +391,7 @@ def _draw_curve(ax: Axes, data: pd.DataFrame, quantity: str, fit: pd.Series | No
         drawn = _errorbar(ax, data["rate_Estar"][ordered], values[ordered], std[ordered],
                           hollow=True, **dict(style)) or drawn
     if fit is not None and drawn is not None:
-        rate = _span(data["rate_Estar"])
+        rate = _span(data["rate_Estar"][_fitted(data, fit)])
         source = str(fit.get("yield_source", "quasistatic"))
         _fit_line(ax, rate, _hb_curve(fit, rate), color=style["color"],
                   linestyle=FIT_STYLES.get(source, "--"))
@@ -572,8 +582,8 @@ def plot_master(master: pd.DataFrame, fits_master: pd.DataFrame | None, quantity
         if ordered.any():
             _errorbar(ax, data["x"][ordered], data["y"][ordered], data["y_err"][ordered],
                       hollow=True, **dict(style))
-    x = _span(data_all["x"]) if len(data_all) else np.array([])
     fit = _row(fits_master, law=law, nearfield=nearfield, scaling=scaling, quantity=quantity)
+    x = _span(data_all["x"][_fitted(data_all, fit)]) if len(data_all) else np.array([])
     if fit is not None and x.size:
         _fit_line(ax, x, _hb_curve(fit, x), color="k", label="fit", zorder=3)
     if experimental is None:

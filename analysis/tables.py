@@ -592,7 +592,7 @@ def fits_hb(
     pandas.DataFrame
         law, nearfield, mu, phi, quantity, yield_source, yield, yield_lo, yield_hi, k, k_lo,
         k_hi, m, m_lo, m_hi, n_points, n_ordered (rates left out as ordered), n_rate_cut
-        (rates left out above rate_G_max), chi2_red, weighted, reason, yield_stderr,
+        (rates left out above rate_G_max), rate_G_max (NaN: none), chi2_red, weighted, reason, yield_stderr,
         k_stderr, m_stderr. Units: yield in E*, k in E* (eta_s/E*)^m. Rows sorted by curve and
         quantity, the free fit first.
     """
@@ -605,7 +605,8 @@ def fits_hb(
     for key, group in flow_mean.groupby(list(CURVE_KEYS), sort=True):
         curve = dict(zip(CURVE_KEYS, key, strict=True))
         counts = {"n_ordered": int(group["ordered"].astype(bool).sum()),
-                  "n_rate_cut": _n_rate_cut(group, rate_G_max)}
+                  "n_rate_cut": _n_rate_cut(group, rate_G_max),
+                  "rate_G_max": np.nan if rate_G_max is None else float(rate_G_max)}
         held = lookup.get((str(curve["law"]), float(_phi_key(curve["phi"]))))
         anchored = quasistatic_mean is not None and zero_rate_limit_applies(
             str(curve["nearfield"]), float(curve["mu"]))
@@ -627,7 +628,8 @@ def fits_hb(
     columns = [*CURVE_KEYS, "quantity", "yield_source"]
     for name in _PARAMS_FLOW:
         columns += [name, f"{name}_lo", f"{name}_hi"]
-    columns += ["n_points", "n_ordered", "n_rate_cut", "chi2_red", "weighted", "reason"]
+    columns += ["n_points", "n_ordered", "n_rate_cut", "rate_G_max", "chi2_red", "weighted",
+                "reason"]
     columns += [f"{name}_stderr" for name in _PARAMS_FLOW]
     return pd.DataFrame(rows, columns=columns)
 
@@ -790,7 +792,7 @@ def fits_master(
         law, nearfield, mu, scaling, quantity, yield_source (``"quasistatic"``, ``"free"``,
         or ``"mixed"`` when the curves of one fit used different ones), yield, yield_lo,
         yield_hi (NaN intervals when held), k, k_lo, k_hi, m, m_lo, m_hi, n_points, n_phi,
-        n_rate_cut, chi2_red, weighted, reason.
+        n_rate_cut, rate_G_max (NaN: none), chi2_red, weighted, reason.
     """
     _check_rate_G_max(rate_G_max, flow_mean, "flow_mean")
     rows = []
@@ -827,9 +829,11 @@ def fits_master(
             used = keep & ~fast
             row["n_phi"] = int(np.unique(group["phi"].to_numpy()[used]).size)
             row["n_rate_cut"] = int(np.sum(fast))
+            row["rate_G_max"] = np.nan if rate_G_max is None else float(rate_G_max)
             rows.append(row)
     columns = [*keys, "scaling", "quantity", "yield_source"]
     for name in _PARAMS_FLOW:
         columns += [name, f"{name}_lo", f"{name}_hi"]
-    columns += ["n_points", "n_phi", "n_rate_cut", "chi2_red", "weighted", "reason"]
+    columns += ["n_points", "n_phi", "n_rate_cut", "rate_G_max", "chi2_red", "weighted",
+                "reason"]
     return pd.DataFrame(rows, columns=columns)

@@ -283,3 +283,17 @@ def test_figures_from_csv_tables(campaign, tmp_path):
     assert fits(fig.axes[0], "--") == len(PHIS) and marks(fig.axes[0]) == len(PHIS)
     fig = plots.make_figure("figS2_yield_stress", named)
     assert len(fig.axes[0].containers) == 2 * len(LAWS)
+
+
+def test_fit_lines_stay_inside_the_fitted_rates(campaign):
+    """With rate_G_max, the HB lines end at the highest fitted rate (no extrapolation)."""
+    mean, qs_mean = campaign.flow_mean, campaign.quasistatic_mean
+    limit = float(np.sort(mean["rate_G"].unique())[-2])
+    fits = tables.fits_hb(mean, qs_mean, rate_G_max=limit)
+    assert (fits["rate_G_max"] == limit).all()
+    fig = plots.fig5_flow_curves(mean, fits, quasistatic_mean=qs_mean)
+    top = mean["rate_Estar"][mean["rate_G"] <= limit * (1 + 1e-9)].max()
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            if line.get_linestyle() in ("--", "-."):
+                assert np.max(line.get_xdata()) <= top * (1 + 1e-6)
