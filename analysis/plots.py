@@ -680,8 +680,8 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
     :func:`analysis.tables.held_interval`) and, beside it (hollow, phi - phi_c x 1.04), the
     free Herschel-Bulkley yield of sigma of the ``nearfield`` curves with its 95% interval;
     a free yield whose interval reaches zero is drawn as an upper bound (hollow downward
-    triangle at the top of the interval). Without: the free-fit values alone (filled). phi_c of each law from
-    :func:`analysis.tables.critical_phi` (the fixed-exponent G fit, else the free one); laws
+    triangle at the top of the interval). Without: the free-fit values alone (filled). phi_c
+    of each law from :func:`analysis.tables.critical_phi` (the fixed-exponent G fit, else the free one); laws
     without phi_c are left out.
     """
     ax = _axes(ax)
@@ -756,7 +756,8 @@ def figS2_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
     """Supplementary figure: sigma_y versus phi - phi_c for each law (one panel): the
     quasi-static values with the free-fit ones beside them (:func:`plot_yield_stress`)."""
     fig = Figure(figsize=(PANEL_SIZE[0] * 1.8, PANEL_SIZE[1]), layout="constrained")
-    plot_yield_stress(fits_hb, fits_statics, ax=fig.add_subplot(), quasistatic_mean=quasistatic_mean)
+    plot_yield_stress(fits_hb, fits_statics, ax=fig.add_subplot(),
+                      quasistatic_mean=quasistatic_mean)
     return fig
 
 

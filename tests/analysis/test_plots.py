@@ -286,14 +286,20 @@ def test_figures_from_csv_tables(campaign, tmp_path):
 
 
 def test_fit_lines_stay_inside_the_fitted_rates(campaign):
-    """With rate_G_max, the HB lines end at the highest fitted rate (no extrapolation)."""
+    """With rate_G_max, an HB line ends at the curve's highest fitted rate (no extrapolation
+    into the saturated rates)."""
     mean, qs_mean = campaign.flow_mean, campaign.quasistatic_mean
-    limit = float(np.sort(mean["rate_G"].unique())[-2])
+    curve = mean[(mean["law"] == "power3") & (mean["nearfield"] == "none")
+                 & (mean["phi"] == 0.8)]
+    limit = float(np.sort(curve["rate_G"])[-2])
     fits = tables.fits_hb(mean, qs_mean, rate_G_max=limit)
     assert (fits["rate_G_max"] == limit).all()
-    fig = plots.fig5_flow_curves(mean, fits, quasistatic_mean=qs_mean)
-    top = mean["rate_Estar"][mean["rate_G"] <= limit * (1 + 1e-9)].max()
-    for ax in fig.axes:
-        for line in ax.get_lines():
-            if line.get_linestyle() in ("--", "-."):
-                assert np.max(line.get_xdata()) <= top * (1 + 1e-6)
+    fit = fits[(fits["law"] == "power3") & (fits["nearfield"] == "none") & (fits["phi"] == 0.8)
+               & (fits["quantity"] == "sigma") & (fits["yield_source"] == "quasistatic")]
+    ax = Figure().subplots()
+    plots._draw_curve(ax, curve, "sigma", fit.iloc[0], {"color": "k", "marker": "o"}, None)
+    lines = [line for line in ax.get_lines() if line.get_linestyle() == "--"]
+    assert len(lines) == 1
+    top = curve["rate_Estar"][curve["rate_G"] <= limit * (1 + 1e-9)].max()
+    assert np.max(lines[0].get_xdata()) == pytest.approx(top)
+    assert top < curve["rate_Estar"].max()
