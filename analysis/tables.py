@@ -593,8 +593,8 @@ def fits_hb(
         law, nearfield, mu, phi, quantity, yield_source, yield, yield_lo, yield_hi, k, k_lo,
         k_hi, m, m_lo, m_hi, n_points, n_ordered (rates left out as ordered), n_rate_cut
         (rates left out above rate_G_max), rate_G_max (NaN: none), chi2_red, weighted, reason,
-        yield_stderr, k_stderr, m_stderr. Units: yield in E*, k in E* (eta_s/E*)^m. Rows sorted by curve and
-        quantity, the free fit first.
+        yield_stderr, k_stderr, m_stderr. Units: yield in E*, k in E* (eta_s/E*)^m. Rows sorted
+        by curve and quantity, the free fit first.
     """
     require_columns(flow_mean, ("law", "nearfield", "mu", "phi", "rate_Estar", "ordered",
                                 "sigma", "N1", "N2", "sigma_err", "N1_err", "N2_err"),
