@@ -85,6 +85,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--strain-max", type=float, default=1.0)
     parser.add_argument("--strain-window", type=float, default=None,
                         help="fixed steady window: the last STRAIN_WINDOW strain units")
+    parser.add_argument("--strain-transient-min", type=float, default=0.0,
+                        help="the steady window never starts before this strain")
     args = parser.parse_args(argv)
     if args.job in ("shear", "quasistatic"):
         if not (args.outdir and args.h5):
@@ -96,7 +98,8 @@ def check_stop_rule(args: argparse.Namespace) -> None:
     """Raise ValueError, naming the argument, for a stop rule that cannot work."""
     steady_state(np.arange(2.0), np.zeros(2), precision=args.precision,
                  strain_steady_min=args.strain_steady_min, strain_max=args.strain_max,
-                 strain_window=args.strain_window)
+                 strain_window=args.strain_window,
+                 strain_transient_min=args.strain_transient_min)
 
 
 def signature(args: argparse.Namespace) -> str:
@@ -189,6 +192,7 @@ def _rule(args: argparse.Namespace, strain: np.ndarray, sigma: np.ndarray,
     verdict = steady_state(
         strain, sigma, precision=args.precision, strain_steady_min=args.strain_steady_min,
         strain_max=args.strain_max, strain_window=args.strain_window,
+        strain_transient_min=args.strain_transient_min,
     )
     if at_end and not verdict.stop:
         verdict = replace(verdict, stop=True, reason="strain_max")
@@ -203,6 +207,7 @@ def _write_h5(args: argparse.Namespace, frame: pd.DataFrame, verdict: SteadyStat
         **extra,
         "stop_rule": {"precision": args.precision, "strain_steady_min": args.strain_steady_min,
                       "strain_max": args.strain_max, "strain_window": args.strain_window,
+                      "strain_transient_min": args.strain_transient_min,
                       "chunk_strain": args.chunk_strain},
         "versions": software_versions(),
     }

@@ -566,6 +566,7 @@ def steady_state(
     strain_steady_min: float,
     strain_max: float,
     strain_window: float | None = None,
+    strain_transient_min: float = 0.0,
 ) -> SteadyState:
     """Steady mean of a running sheared series, its error, and whether the run may stop.
 
@@ -602,6 +603,10 @@ def steady_state(
     strain_window
         None: detect the transient. A number > 0: the window is the last ``strain_window``
         strain units (the fixed "last N strain units" choice).
+    strain_transient_min
+        The window never starts before this strain (>= 0): a start-up whose stress creeps up
+        over a few strain units under large fluctuations (quasi-static runs from a relaxed
+        packing) escapes both detections.
 
     Returns
     -------
@@ -624,6 +629,14 @@ def steady_state(
         )
     if strain_window is not None:
         strain_window = _check_positive("strain_window", strain_window)
+    strain_transient_min = _check_positive("strain_transient_min", strain_transient_min,
+                                           allow_zero=True)
+    if strain_transient_min + strain_steady_min > strain_max:
+        raise InvalidValueError(
+            "strain_transient_min", strain_transient_min,
+            f"plus strain_steady_min={strain_steady_min!r} must not exceed "
+            f"strain_max={strain_max!r}",
+        )
     strain = _as_1d("strain", strain)
     values = _as_1d("values", values)
     if strain.shape != values.shape:
@@ -646,6 +659,7 @@ def steady_state(
     else:
         cut = strain[-1] - strain_window - STRAIN_MAX_RTOL * strain_window if n else 0.0
         start = int(np.searchsorted(strain, cut, side="left"))
+    start = max(start, int(np.searchsorted(strain, strain_transient_min * (1 - STRAIN_MAX_RTOL))))
     window = values[start:]
     n_window = window.size
     if n < MIN_STOP_SAMPLES or n_window < MIN_STOP_SAMPLES:

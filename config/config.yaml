@@ -30,6 +30,8 @@ quasistatic:                 # zero-rate limit: the yield stress sigma_y of ever
   strain_max: 3              # stop here at the latest ...
   strain_steady_min: 0.5     # ... or once the steady window is this long and
   precision: 0.1             # the error of its mean is at most 10% of it
+  strain_transient_min: 1.5  # the start-up lasts at least this long (the stress creeps up
+                             # over about 2 strain units: bench/quasistatic_convergence.out)
   strain_window: null        # null: window from the detected end of the start-up transient
   strain_restart: 0.25       # strain between checkpoints and stop-rule checks
 
@@ -41,6 +43,7 @@ shear:
   strain_max: 5              # stop here at the latest (paper: 100) ...
   strain_steady_min: 2       # ... or once the steady window is this long and
   precision: 0.05            # the error of its mean is at most 5% of it
+  strain_transient_min: 1.0  # the start-up lasts at least this long (MODEL.md: 1-2)
   strain_window: null        # null: window from the detected transient; 3: the last 3 strain units
   strain_sample: 0.02        # strain between two stress samples
   strain_restart: 0.5        # strain between checkpoints and stop-rule checks

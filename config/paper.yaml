@@ -30,6 +30,7 @@ quasistatic:
   strain_max: 5
   strain_steady_min: 1
   precision: 0.02
+  strain_transient_min: 2
   strain_window: null
   strain_restart: 0.1
 
@@ -42,6 +43,7 @@ shear:
   strain_max: 100            # the paper's strain, now the most a run may take
   strain_steady_min: 10
   precision: 0.01
+  strain_transient_min: 2
   strain_window: null
   strain_sample: 0.05
   strain_restart: 5.0

@@ -377,3 +377,23 @@ def test_first_crossing_from_above_and_never():
     assert steady.first_crossing(falling) == 3
     assert steady.first_crossing(np.ones(10)) == 0
     assert steady.first_crossing(np.linspace(0.0, 1.0, 10)) == 5  # capped at half
+
+
+def test_window_starts_no_earlier_than_strain_transient_min():
+    """A slow creep up to the plateau under large noise: the detections may start the window
+    early, strain_transient_min does not let them."""
+    rng = np.random.default_rng(7)
+    strain = np.arange(3000) * 1e-3
+    values = np.minimum(1.0, 0.85 + 0.075 * strain) + 0.3 * rng.standard_normal(strain.size)
+    free = steady_state(strain, values, precision=0.5, strain_steady_min=0.5, strain_max=3.0)
+    held = steady_state(strain, values, precision=0.5, strain_steady_min=0.5, strain_max=3.0,
+                        strain_transient_min=2.0)
+    assert held.strain_transient == pytest.approx(2.0, abs=1e-3)
+    assert held.strain_transient >= free.strain_transient
+    assert abs(held.mean - 1.0) < 3 * held.sem
+
+
+def test_strain_transient_min_must_leave_room_for_the_window():
+    with pytest.raises(InvalidValueError, match="strain_transient_min"):
+        steady_state(np.arange(20.0), np.ones(20), precision=0.1, strain_steady_min=1.0,
+                     strain_max=2.0, strain_transient_min=1.5)

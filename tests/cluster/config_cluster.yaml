@@ -24,6 +24,7 @@ quasistatic:
   strain_max: 0.4
   strain_steady_min: 0.2
   precision: 0.2
+  strain_transient_min: 0.1
   strain_window: null
   strain_restart: 0.1
 shear:
@@ -32,6 +33,7 @@ shear:
   strain_max: 2
   strain_steady_min: 0.5
   precision: 1.0e-6
+  strain_transient_min: 0.0
   strain_window: 1
   strain_sample: 0.02
   strain_restart: 0.5

@@ -22,6 +22,7 @@ quasistatic:
   strain_max: 1
   strain_steady_min: 0.2
   precision: 0.2
+  strain_transient_min: 0.3
   strain_window: null
   strain_restart: 0.1
 shear:
@@ -30,6 +31,7 @@ shear:
   strain_max: 2
   strain_steady_min: 0.5
   precision: 0.05
+  strain_transient_min: 0.5
   strain_window: null
   strain_sample: 0.02
   strain_restart: 0.5

@@ -99,6 +99,10 @@ BAD = {
         _set("quasistatic", strain_steady_min=5.0, strain_max=1.0),
         ["quasistatic.strain_steady_min", "must not exceed", "quasistatic.strain_max"],
     ),
+    "transient_and_window_above_strain_max": (
+        _set("shear", strain_transient_min=1.8, strain_steady_min=0.5),
+        ["shear.strain_transient_min", "shear.strain_steady_min", "shear.strain_max"],
+    ),
     "unknown_relaxation": (_set("quasistatic", relax="bfgs"),
                            ["relax", "'bfgs' is not one of", "fire", "cg", "overdamped"]),
     "nearfield_phi_not_in_phi": (

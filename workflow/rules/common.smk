@@ -38,6 +38,12 @@ def check_config(cfg):
                 f"config key '{section}.strain_steady_min' = {stop['strain_steady_min']} must "
                 f"not exceed '{section}.strain_max' = {stop['strain_max']}"
             )
+        if stop["strain_transient_min"] + stop["strain_steady_min"] > stop["strain_max"]:
+            raise ValueError(
+                f"config key '{section}.strain_transient_min' = {stop['strain_transient_min']}"
+                f" plus '{section}.strain_steady_min' = {stop['strain_steady_min']} must not "
+                f"exceed '{section}.strain_max' = {stop['strain_max']}"
+            )
         window = stop["strain_window"]
         if window is not None and window >= stop["strain_max"]:
             raise ValueError(
@@ -80,6 +86,7 @@ def stop_rule_args(section):
         "--precision", section["precision"],
         "--strain-steady-min", section["strain_steady_min"],
         "--strain-max", section["strain_max"],
+        "--strain-transient-min", section["strain_transient_min"],
     ]
     if section["strain_window"] is not None:
         args += ["--strain-window", section["strain_window"]]

@@ -158,6 +158,14 @@ properties:
         exclusiveMinimum: 0.0
         maximum: 1.0
         default: 0.1
+      strain_transient_min:
+        description: >
+          The steady window never starts before this strain: the start-up transient
+          lasts at least this long (quasi-static runs from a relaxed packing: the stress
+          creeps up over about 2 strain units, bench/quasistatic_convergence.out).
+        type: number
+        minimum: 0.0
+        default: 1.5
       strain_window:
         description: >
           null: the steady window starts where the start-up transient ends, found in
@@ -225,6 +233,14 @@ properties:
         exclusiveMinimum: 0.0
         maximum: 1.0
         default: 0.02
+      strain_transient_min:
+        description: >
+          The steady window never starts before this strain: the start-up transient
+          lasts at least this long (quasi-static runs from a relaxed packing: the stress
+          creeps up over about 2 strain units, bench/quasistatic_convergence.out).
+        type: number
+        minimum: 0.0
+        default: 1.0
       strain_window:
         description: >
           null: the steady window starts where the start-up transient ends, found in
