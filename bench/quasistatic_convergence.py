@@ -10,14 +10,19 @@ dgamma = 1e-3, net-force tolerance ftol_rel = 1e-4) is converged:
    without flow, the faithful zero-rate dynamics) and with CG;
 
 every variant a real ``python -m analysis.launcher quasistatic`` job with the same stop rule
-(precision 0.05, strain_steady_min 1.0, strain_max 4), so that the errors are comparable. The
+(by default the campaign's, config/config.yaml ``quasistatic``), so that the errors are
+comparable. The
 seeds are combined: sigma_y = (s_1 + s_2) / 2 with the error sqrt(e_1^2 + e_2^2) / 2 (e_i the
 standard error of each run's steady mean). Each comparison prints diff = variant - campaign
 setting, |diff| / err_campaign and |diff| / sqrt(err_campaign^2 + err_variant^2) (the
 combined error), and PASS when |diff| <= 2 combined errors; also the strain up to which a
 variant follows the campaign setting's stress-strain path (the same minima, step by step), and
 the core-seconds (user + system CPU time of the job and its children) of every run.
-``--soft-law power5`` (or piecewise) repeats item 3 at a soft law.
+``--soft-law power5`` (or piecewise) repeats item 3 at a soft law. After the comparisons: the
+mean sigma_xy per strain bin over every run of the state point (a start-up transient that the
+stop rule's window still holds shows as low early bins), and the campaign's own sigma_y (its
+quasistatic_mean.csv, its shorter stop rule) against the campaign setting's here, with a check
+that the campaign's runs repeat the campaign setting's here step by step.
 
 4. The dynamic route, from a finished campaign's tables (``--tables``, default
    results/default/tables): for every (law, phi), the flow curve without near-field drag as
@@ -30,6 +35,12 @@ Run from the repository root, on an otherwise idle machine (the costs are CPU ti
 jobs run at once by default: ``--jobs 1`` for one)::
 
     .venv/bin/python bench/quasistatic_convergence.py > bench/quasistatic_convergence.out 2>&1
+
+(a few minutes on 2 cores). The same comparisons with longer runs and smaller errors (about
+700 core-s)::
+
+    .venv/bin/python bench/quasistatic_convergence.py --precision 0.025 \
+        --strain-steady-min 3 --strain-max 10 --workdir /tmp/qs_conv_long --skip-tables
 
 Run folders go to ``--workdir`` (default /tmp/quasistatic_convergence; ``--reuse`` keeps the
 finished runs there instead of running them again). ``--smoke`` runs every job to strain 0.005
@@ -54,6 +65,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -124,11 +136,12 @@ def header() -> str:
                             capture_output=True, text=True).stdout.strip() or "unknown"
     dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain",
                             "--untracked-files=no"], capture_output=True, text=True).stdout
+    changed = ", ".join(line[3:] for line in dirty.splitlines() if line.strip())
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     return (f"# quasi-static convergence; date {now}; nproc {os.cpu_count()};"
             f" load average (1, 5, 15 min) {load}; commit {commit}"
-            f"{' (uncommitted changes)' if dirty.strip() else ''}")
+            f"{' + uncommitted changes to ' + changed if changed else ''}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -151,6 +164,7 @@ def launch_command(run: Run, stop: dict) -> list[str]:
         "--chunk-strain", str(stop["chunk"]), "--precision", str(stop["precision"]),
         "--strain-steady-min", str(stop["strain_steady_min"]),
         "--strain-max", str(stop["strain_max"]),
+        "--strain-transient-min", str(stop["strain_transient_min"]),
         "--var", "data_in", str(run.packing), "--var", "law", law_args(run.law),
         "--var", "inputs", str(INPUTS), "--var", "dgamma", f"{dgamma:g}",
         "--var", "relax", relax, "--var", "ftol_rel", f"{ftol_rel:g}",
@@ -242,7 +256,6 @@ def same_path_strain(run: Run, reference: Run) -> float:
 
 def make_packing(law: str, seed: int, phi: float, workdir: Path, notes: list) -> Path:
     """The campaign's packing recipe (config/config.yaml) under ``workdir``."""
-    import yaml
 
     from analysis.io import write_lammps_data
     from analysis.packing import jammed_packing
@@ -364,6 +377,62 @@ def print_comparisons(by_variant: dict[str, list[Run]], comparisons: tuple) -> l
     return verdicts
 
 
+STRAIN_BINS = (0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0)
+
+
+def print_transient(runs: list[Run], campaign: list[Run], tables: Path, law: str,
+                    phi: float) -> None:
+    """Start-up transient check: mean sigma_xy per strain bin over every run here, and the
+    campaign's own quasi-static sigma_y (its tables) against the campaign setting's here."""
+    series = [r.result["series"] for r in runs if "series" in r.result]
+    if not series:
+        return
+    end = max(s[-1] for s, _ in series)
+    bins = [(lo, hi) for lo, hi in zip(STRAIN_BINS, STRAIN_BINS[1:], strict=False)
+            if hi <= end + 1e-9]
+    if len(bins) > 1:
+        cells = []
+        for lo, hi in bins:
+            means = np.array([y[(s > lo) & (s <= hi)].mean() for s, y in series
+                              if s[-1] >= hi - 1e-9])
+            sem = means.std(ddof=1) / np.sqrt(means.size) if means.size > 1 else math.nan
+            cells.append(f"{f'{means.mean():.4e}+-{sem:.1e}({means.size})':>24}")
+        print("start-up transient: sigma_xy per strain bin, mean over the runs here that reach"
+              " the bin's end (+- their scatter / sqrt(runs), the number of runs in brackets;"
+              " runs of one packing share their first steps, so the early bins are less"
+              " independent than that):")
+        print("  " + "  ".join(f"{f'{lo:g}-{hi:g}':>24}" for lo, hi in bins))
+        print("  " + "  ".join(cells))
+    path = tables / "quasistatic_mean.csv"
+    if not path.exists():
+        return
+    qs = read_table(path)
+    row = qs[(qs["law"] == law) & np.isclose(qs["phi"], phi)]
+    if row.empty:
+        return
+    same = []
+    for r in campaign:
+        theirs = (tables.parent / "quasistatic" / f"law~{law}" / f"phi~{fmt(phi)}"
+                  / f"seed~{r.seed}" / "stress.h5")
+        if theirs.exists() and "series" in r.result:
+            frame, attrs = read_timeseries(theirs)
+            y = frame["sigma_xy"].to_numpy()
+            n = min(len(y), len(r.result["series"][1]))
+            diff = np.abs(y[:n] - r.result["series"][1][:n]).max() / np.abs(y).max()
+            same.append(f"seed {r.seed}: {n} steps to strain {frame['strain'].iloc[-1]:g},"
+                        f" window from {attrs['strain_transient']:g}, max |diff| / max |sigma|"
+                        f" = {diff:.1e}")
+    if same:
+        print("the campaign's own runs against the campaign setting here: " + "; ".join(same))
+    value, err = float(row["sigma_y"].iloc[0]), float(row["sigma_y_err"].iloc[0])
+    here, here_err = combined(campaign)
+    ends = ", ".join(f"{r.result['strain_end']:g}" for r in campaign)
+    print(f"the campaign's own sigma_y ({path}, its stop rule): {value:.4e} +- {err:.2e};"
+          f" the campaign setting here (runs to strain {ends}): {here:.4e} +- {here_err:.2e};"
+          f" campaign / here = {value / here:.3f}, (campaign - here) / combined error ="
+          f" {(value - here) / math.hypot(err, here_err):+.1f}")
+
+
 def state_point(args: argparse.Namespace, law: str, variants: tuple, comparisons: tuple,
                 stop: dict, notes: list) -> list[str]:
     runs = []
@@ -378,12 +447,13 @@ def state_point(args: argparse.Namespace, law: str, variants: tuple, comparisons
         read_run(run)
     by_variant = {v: [r for r in runs if r.variant == v] for v in variants}
     print(f"\n## {law}, phi = {fmt(args.phi)}, seeds {', '.join(map(str, args.seeds))}"
-          f" (packings: {runs[0].packing.parent.parent.parent})")
+          f" (packings: {shown(runs[0].packing.parent.parent.parent)})")
     print("per run (transient, window, end: strain; iter/step: relaxation iterations per"
           " strain step; fmax/ftol: largest net force after a step / tolerance):")
     print_runs([r for v in variants for r in by_variant[v]])
     print()
     verdicts = print_comparisons(by_variant, comparisons)
+    print_transient(runs, by_variant["campaign"], args.tables, law, args.phi)
     total = sum(r.result["core_s"] for r in runs)
     print(f"total {total:.0f} core-s for {len(runs)} runs")
     return [f"{law} {v}" for v in verdicts]
@@ -394,8 +464,16 @@ def state_point(args: argparse.Namespace, law: str, variants: tuple, comparisons
 # --------------------------------------------------------------------------------------------
 
 
+def shown(path: Path) -> str:
+    """A path as the output shows it: relative to the repository where it lies inside."""
+    try:
+        return str(path.resolve().relative_to(ROOT))
+    except ValueError:
+        return path.name
+
+
 def dynamic_route(tables: Path) -> None:
-    print(f"\n## 4. dynamic route, from {tables}")
+    print(f"\n## 4. dynamic route, from {shown(tables)}")
     names = ("flow_mean.csv", "fits_hb.csv", "quasistatic_mean.csv")
     missing = [n for n in names if not (tables / n).exists()]
     if missing:
@@ -486,22 +564,30 @@ def main() -> None:
     parser.add_argument("--reuse", action="store_true", help="keep finished runs of workdir")
     parser.add_argument("--make-packings", action="store_true",
                         help="build a missing packing under workdir (campaign recipe)")
-    parser.add_argument("--precision", type=float, default=0.05)
-    parser.add_argument("--strain-steady-min", type=float, default=1.0)
-    parser.add_argument("--strain-max", type=float, default=4.0)
+    # the stop rule of the campaign's quasi-static runs unless given
+    campaign = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["quasistatic"]
+    parser.add_argument("--precision", type=float, default=campaign["precision"])
+    parser.add_argument("--strain-steady-min", type=float,
+                        default=campaign["strain_steady_min"])
+    parser.add_argument("--strain-max", type=float, default=campaign["strain_max"])
+    parser.add_argument("--strain-transient-min", type=float,
+                        default=campaign["strain_transient_min"])
     parser.add_argument("--smoke", action="store_true", help="every job to strain 0.005 only")
     parser.add_argument("--skip-runs", action="store_true", help="item 4 only")
     parser.add_argument("--skip-tables", action="store_true", help="items 1-3 only")
     args = parser.parse_args()
     stop = {"precision": args.precision, "strain_steady_min": args.strain_steady_min,
-            "strain_max": args.strain_max, "chunk": 0.25}
+            "strain_max": args.strain_max, "strain_transient_min": args.strain_transient_min,
+            "chunk": 0.25}
     if args.smoke:
-        stop |= {"strain_steady_min": 0.0, "strain_max": 0.005, "chunk": 0.005}
+        stop |= {"strain_steady_min": 0.0, "strain_max": 0.005, "chunk": 0.005,
+                 "strain_transient_min": 0.0}
         args.workdir = args.workdir / "smoke"
     print(header())
     print(f"# stop rule of every run: precision {stop['precision']:g}, strain_steady_min"
-          f" {stop['strain_steady_min']:g}, strain_max {stop['strain_max']:g}, checks every"
-          f" {stop['chunk']:g} strain; {args.jobs} job(s) at once; runs in {args.workdir}"
+          f" {stop['strain_steady_min']:g}, strain_transient_min"
+          f" {stop['strain_transient_min']:g}, strain_max {stop['strain_max']:g}, checks every"
+          f" {stop['chunk']:g} strain; {args.jobs} job(s) at once"
           f"{'; SMOKE MODE' if args.smoke else ''}")
     summary, notes = [], []
     start = time.monotonic()
