@@ -427,7 +427,7 @@ def print_transient(runs: list[Run], campaign: list[Run], tables: Path, law: str
     value, err = float(row["sigma_y"].iloc[0]), float(row["sigma_y_err"].iloc[0])
     here, here_err = combined(campaign)
     ends = ", ".join(f"{r.result['strain_end']:g}" for r in campaign)
-    print(f"the campaign's own sigma_y ({path}, its stop rule): {value:.4e} +- {err:.2e};"
+    print(f"the campaign's own sigma_y ({shown(path)}, its stop rule): {value:.4e} +- {err:.2e};"
           f" the campaign setting here (runs to strain {ends}): {here:.4e} +- {here_err:.2e};"
           f" campaign / here = {value / here:.3f}, (campaign - here) / combined error ="
           f" {(value - here) / math.hypot(err, here_err):+.1f}")
