@@ -393,8 +393,14 @@ def _draw_curve(ax: Axes, data: pd.DataFrame, quantity: str, fit: pd.Series | No
     if fit is not None and drawn is not None:
         rate = _span(data["rate_Estar"][_fitted(data, fit)])
         source = str(fit.get("yield_source", "quasistatic"))
-        _fit_line(ax, rate, _hb_curve(fit, rate), color=style["color"],
-                  linestyle=FIT_STYLES.get(source, "--"))
+        curve = _hb_curve(fit, rate)
+        # a normal-stress difference held at a zero-rate value of the other sign crosses zero:
+        # on a log axis the line would dive out of the panel, so it stops at half the
+        # smallest point of its curve
+        positive = values[np.isfinite(values) & (values > 0)]
+        if positive.size:
+            curve = np.where(curve >= 0.5 * positive.min(), curve, np.nan)
+        _fit_line(ax, rate, curve, color=style["color"], linestyle=FIT_STYLES.get(source, "--"))
     if drawn is not None:
         rates = data["rate_Estar"].to_numpy(dtype=float)
         rates = rates[np.isfinite(rates) & (rates > 0)]
