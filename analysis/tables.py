@@ -55,7 +55,6 @@ Statistical choices (documented here once):
 
 from __future__ import annotations
 
-import dataclasses
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from types import MappingProxyType
@@ -681,10 +680,9 @@ def master_data(
     - ``scaling="G"``: x = eta_s gdot / G;
     - ``scaling="gamma_y"``: x = eta_s gdot / (gamma_y^2 E*), gamma_y = sigma_y / G;
     - y = q / sigma_y for q in sigma, N1, -N2, with
-      y_err = sqrt(q_err^2 + (q s_y / sigma_y)^2) / sigma_y, s_y the standard error of sigma_y
-      (the error bars of the figures), and y_err_stat = q_err / sigma_y, the part that is
-      independent between rates (:func:`fits_master` weights by it and propagates s_y, which
-      every rate of one phi shares, separately).
+      y_err = sqrt(q_err^2 + (q s_y / sigma_y)^2) / sigma_y, s_y the standard error of sigma_y,
+      so that the uncertainty of the normalisation enters the master-curve weights (treated
+      as independent between rates).
 
     sigma_y (``yield_source``): the quasi-static sigma_y of (law, phi) from
     ``quasistatic_mean`` (``"quasistatic"``, s_y = sigma_y_err) for curves whose near-field
@@ -698,12 +696,12 @@ def master_data(
     -------
     pandas.DataFrame
         law, nearfield, mu, phi, rate_Estar, rate_G, G, sigma_y, sigma_y_err, gamma_y,
-        yield_source, scaling, x, quantity, y, y_err, y_err_stat, ordered.
+        yield_source, scaling, x, quantity, y, y_err, ordered.
     """
     if scaling not in SCALINGS:
         raise InvalidValueError("scaling", scaling, f"one of {SCALINGS}")
     columns = [*CURVE_KEYS, "rate_Estar", "rate_G", "G", "sigma_y", "sigma_y_err", "gamma_y",
-               "yield_source", "scaling", "x", "quantity", "y", "y_err", "y_err_stat", "ordered"]
+               "yield_source", "scaling", "x", "quantity", "y", "y_err", "ordered"]
     moduli = statics_mean(statics)[["law", "phi", "G"]].copy()
     moduli["phi_key"] = _phi_key(moduli["phi"])
     flow = flow_mean.copy()
@@ -748,44 +746,9 @@ def master_data(
         relative_y = merged["sigma_y_err"].to_numpy() / sigma_y
         part["y"] = value / sigma_y
         part["y_err"] = np.sqrt(err**2 + (value * relative_y) ** 2) / sigma_y
-        part["y_err_stat"] = np.abs(err) / sigma_y
         parts.append(part)
     out = pd.concat(parts, ignore_index=True)[columns]
     return out.sort_values([*CURVE_KEYS, "quantity", "x"], kind="stable").reset_index(drop=True)
-
-
-def _propagate_yields(result: FitResult, points: pd.DataFrame, x: np.ndarray, y: np.ndarray,
-                      err: np.ndarray, offset: float | None, scaling: str) -> FitResult:
-    """Add the uncertainty of each phi's sigma_y to a master fit's covariance.
-
-    Every rate of one phi shares its sigma_y, so its error s_y moves all of that curve's
-    points together (y = q / sigma_y, and x = rate / (gamma_y^2 E*) for the gamma_y scaling).
-    Per phi the fit is repeated with sigma_y at sigma_y +- s_y; with D the half difference of
-    the parameters, the covariance becomes cov + sum_phi D D^T (linear propagation, as
-    :func:`analysis.fits.fit_herschel_bulkley` does for a held yield), and the 95% intervals
-    follow with the same t quantile.
-    """
-    phi = points["phi"].to_numpy(dtype=float)
-    sigma_y = points["sigma_y"].to_numpy(dtype=float)
-    s_y = points["sigma_y_err"].to_numpy(dtype=float)
-    cov = result.cov.copy()
-    for value in np.unique(phi):
-        mask = phi == value
-        rel = float(s_y[mask][0] / sigma_y[mask][0])
-        if not (np.isfinite(rel) and 0 < rel < 1):
-            continue
-        shifted = []
-        for sign in (1.0, -1.0):
-            factor = np.where(mask, 1.0 / (1.0 + sign * rel), 1.0)
-            xs = x * factor**2 if scaling == "gamma_y" else x
-            shifted.append(_weighted_fit(fit_master_curve, xs, y * factor, err * factor,
-                                         offset=offset).params)
-        half = 0.5 * (shifted[0] - shifted[1])
-        cov = cov + np.outer(half, half)
-    stderr = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    width = stats.t.ppf(0.975, result.dof) * stderr
-    return dataclasses.replace(
-        result, cov=cov, ci95=np.column_stack((result.params - width, result.params + width)))
 
 
 def _combined_source(sources: np.ndarray) -> str:
@@ -841,20 +804,18 @@ def fits_master(
             quantity = key[-1]
             x = group["x"].to_numpy(dtype=float)
             y = group["y"].to_numpy(dtype=float)
-            err = group["y_err_stat"].to_numpy(dtype=float)
+            err = group["y_err"].to_numpy(dtype=float)
             keep = np.isfinite(x) & np.isfinite(y) & (x > 0)
             fast = np.zeros(len(group), dtype=bool)
             if rate_G_max is not None:
                 fast = group["rate_G"].to_numpy(dtype=float) > rate_G_max
-            used = keep & ~fast
-            x, y, err = x[used], y[used], err[used]
+            x, y, err = x[keep & ~fast], y[keep & ~fast], err[keep & ~fast]
             result = None
             reason = ""
             try:
                 _require_points(x, y, min_points)
                 offset = 1.0 if quantity == "sigma" else None
                 result = _weighted_fit(fit_master_curve, x, y, err, offset=offset)
-                result = _propagate_yields(result, group[used], x, y, err, offset, scaling)
             except FitError as error:
                 reason = str(error)
             record = _fit_record(result, ("offset", "k", "m"), reason)
@@ -865,6 +826,7 @@ def fits_master(
             row = dict(zip([*keys, "quantity"], key, strict=True)) | {"scaling": scaling}
             row["yield_source"] = _combined_source(group["yield_source"].to_numpy())
             row |= record
+            used = keep & ~fast
             row["n_phi"] = int(np.unique(group["phi"].to_numpy()[used]).size)
             row["n_rate_cut"] = int(np.sum(fast))
             row["rate_G_max"] = np.nan if rate_G_max is None else float(rate_G_max)

@@ -347,21 +347,6 @@ def test_master_data_uses_quasistatic_yield(statics, flow, qs_mean):
                quantity="sigma")["yield_source"] == "mixed"
 
 
-def test_shared_yield_error_widens_the_master_interval(statics, flow, qs_mean):
-    """The error of each phi's sigma_y moves all its rates together: propagated per phi, it
-    widens the intervals of k and m, more the larger it is."""
-    mean = tables.flow_mean(flow)
-    hb = tables.fits_hb(mean, qs_mean)
-    widths = []
-    for factor in (0.0, 1.0, 4.0):
-        scaled = qs_mean.copy()
-        scaled["sigma_y_err"] = factor * scaled["sigma_y_err"]
-        master = tables.fits_master(mean, hb, statics, scaled)
-        r = row(master, law="power3", nearfield="none", scaling="G", quantity="sigma")
-        widths.append(r["m_hi"] - r["m_lo"])
-    assert widths[0] < widths[1] < widths[2]
-
-
 def test_fits_master_with_quasistatic_yield(statics, flow, qs_mean):
     mean = tables.flow_mean(flow)
     hb = tables.fits_hb(mean, qs_mean)
@@ -375,8 +360,6 @@ def test_fits_master_with_quasistatic_yield(statics, flow, qs_mean):
                 assert r["yield_source"] == "quasistatic"
                 if scaling == "G":
                     assert r["m"] == pytest.approx(m, abs=0.02), (law, quantity)
-                    if quantity == "sigma":  # sigma_y's shared error is in the interval
-                        assert inside(r, "m", m), (law, r["m_lo"], r["m_hi"])
                     assert r["yield"] == pytest.approx(offset, rel=0.1 if offset > 0.2 else 0.3)
                 if quantity == "sigma":
                     assert r["yield"] == 1.0 and np.isnan(r["yield_lo"])
