@@ -31,6 +31,7 @@ import json
 import math
 import os
 import sys
+import time
 from collections.abc import Sequence
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -219,7 +220,7 @@ def _write_h5(args: argparse.Namespace, frame: pd.DataFrame, verdict: SteadyStat
 # --------------------------------------------------------------------------------------------
 
 
-def run_shear(session: Session, args: argparse.Namespace, resume: bool) -> None:
+def run_shear(session: Session, args: argparse.Namespace) -> None:
     """Constant-rate shear in chunks until the stop rule or strain_max (see in.shear)."""
     outdir = Path(args.outdir)
     session.file(args.input)
@@ -227,8 +228,7 @@ def run_shear(session: Session, args: argparse.Namespace, resume: bool) -> None:
     dt = session.value("dt")
     chunk = max(1, math.ceil(args.chunk_strain / (rate * dt) - 1e-9))
     nmax = math.ceil(args.strain_max / (rate * dt) - 1e-9)
-    session("variable wall0 timer")
-    step0 = session.step
+    start, step0 = time.monotonic(), session.step
     while True:
         if session.step < nmax:
             session(f"run {min(chunk, nmax - session.step)}")
@@ -236,22 +236,29 @@ def run_shear(session: Session, args: argparse.Namespace, resume: bool) -> None:
         frame = read_lammps_columns(outdir / "samples.txt", step_column="TimeStep")
         verdict = _rule(args, frame["strain"].to_numpy(), frame["sigma_xy"].to_numpy(),
                         at_end=session.step >= nmax)
-        _progress(session, args, frame["strain"].iloc[-1], frame["sigma_xy"].iloc[-1], verdict,
-                  session.step - step0, nmax - session.step)
+        _progress(session, args, start, frame["strain"].iloc[-1], frame["sigma_xy"].iloc[-1],
+                  verdict, session.step - step0, nmax - session.step)
         if verdict.stop or session.step >= nmax:
             break
+    _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, {"dt": dt})
+
+
+def _finish(session: Session, args: argparse.Namespace, done: str, frame: pd.DataFrame,
+            verdict: SteadyState, extra: dict[str, Any],
+            units: dict[str, str] | None = None) -> None:
+    """End state, HDF5 series, and the checkpoint removed: a finished run leaves none."""
+    outdir = Path(args.outdir)
     session(f"write_data {outdir}/final.data nocoeff")
-    session.say(f"shear: done, {session.step} steps, stopped by {verdict.reason}")
+    session.say(f"{done}, stopped by {verdict.reason}")
     if session.rank == 0:
-        _write_h5(args, frame, verdict, {"dt": dt})
-        (outdir / "samples.txt").unlink()
-        (outdir / "restart.lmp").unlink(missing_ok=True)
-        (outdir / "signature").unlink(missing_ok=True)
+        _write_h5(args, frame, verdict, extra, units=units)
+        for name in ("samples.txt", "restart.lmp", "signature"):
+            (outdir / name).unlink(missing_ok=True)
 
 
-def _progress(session: Session, args: argparse.Namespace, strain: float, sigma: float,
-              verdict: SteadyState, done: int, left: int) -> None:
-    elapsed = _elapsed(session)
+def _progress(session: Session, args: argparse.Namespace, start: float, strain: float,
+              sigma: float, verdict: SteadyState, done: int, left: int) -> None:
+    elapsed = time.monotonic() - start
     eta = elapsed * left / max(done, 1)
     error = (f"{verdict.sem / abs(verdict.mean):.1%}"
              if np.isfinite(verdict.sem) and verdict.mean != 0 else "n/a")
@@ -260,11 +267,6 @@ def _progress(session: Session, args: argparse.Namespace, strain: float, sigma: 
         f" steady from {verdict.strain_transient:.2f}, error {error}"
         f" (target {args.precision:.1%}), wall {elapsed:.1f} s, at most {eta:.0f} s left"
     )
-
-
-def _elapsed(session: Session) -> float:
-    session("variable wall timer")
-    return session.value("v_wall-v_wall0")
 
 
 def run_quasistatic(session: Session, args: argparse.Namespace, resume: bool) -> None:
@@ -288,8 +290,7 @@ def run_quasistatic(session: Session, args: argparse.Namespace, resume: bool) ->
         rows.append(_qs_sample(session, 0, 0.0))
     chunk = max(1, round(args.chunk_strain / dgamma))
     nmax = math.ceil(args.strain_max / dgamma - 1e-9)
-    session("variable wall0 timer")
-    k0 = len(rows) - 1
+    start, k0 = time.monotonic(), len(rows) - 1
     while True:
         k = len(rows) - 1
         if k < nmax:
@@ -307,7 +308,7 @@ def run_quasistatic(session: Session, args: argparse.Namespace, resume: bool) ->
             session.checkpoint(outdir, signature(args), _rows_text(rows))
         data = np.asarray(rows)
         verdict = _rule(args, data[:, 1], data[:, 5], at_end=k >= nmax)
-        _progress(session, args, data[-1, 1], data[-1, 5], verdict, k - k0, nmax - k)
+        _progress(session, args, start, data[-1, 1], data[-1, 5], verdict, k - k0, nmax - k)
         if verdict.stop or k >= nmax:
             break
     frame = pd.DataFrame(data, columns=QUASISTATIC_COLUMNS)
@@ -323,12 +324,8 @@ def run_quasistatic(session: Session, args: argparse.Namespace, resume: bool) ->
         "fnorm_max": float(frame["fnorm"].max()),
         "ftol": session.value("v_ftol_now"),
     }
-    session(f"write_data {outdir}/final.data nocoeff")
-    session.say(f"quasistatic: done, {k} steps, stopped by {verdict.reason}")
-    if session.rank == 0:
-        _write_h5(args, frame, verdict, extra, units=QUASISTATIC_UNITS)
-        for name in ("samples.txt", "restart.lmp", "signature"):
-            (outdir / name).unlink(missing_ok=True)
+    _finish(session, args, f"quasistatic: done, {k} steps", frame, verdict, extra,
+            units=QUASISTATIC_UNITS)
 
 
 def _qs_sample(session: Session, k: int, strain: float) -> list[float]:
@@ -352,7 +349,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             Path(args.outdir).mkdir(parents=True, exist_ok=True)
         session = Session([*args.var, ["resume", "1" if resume else "0"]])
         if args.job == "shear":
-            run_shear(session, args, resume)
+            run_shear(session, args)
         elif args.job == "quasistatic":
             run_quasistatic(session, args, resume)
         else:

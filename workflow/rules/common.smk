@@ -275,14 +275,6 @@ def rate_estar(wildcards, input):
     return format(rate, ".10g")
 
 
-def law_params(wildcards):
-    return law_args(wildcards.law)
-
-
-def nearfield_params(wildcards):
-    return nearfield_args(wildcards.nearfield)
-
-
 def ghost_velocity(wildcards):
     """Ghost atoms carry velocities only for the near-field drag (it halves the comm cost)."""
     return "no" if wildcards.nearfield == "none" else "yes"
