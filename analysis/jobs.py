@@ -14,10 +14,12 @@ K`` on K ranks) drives LAMMPS through its Python module, with the SPG plugin loa
   stress tensor, energy, contacts, net force and relaxation iterations; checkpoints, progress
   and the stop rule every ``--chunk-strain``, and the HDF5 series at the end.
 
-Checkpointed jobs keep ``restart.lmp``, ``samples.txt`` and ``signature`` in ``--outdir``; a job
-resumes only a checkpoint whose signature (the hash of its start file and of every argument) is
-its own, and a resumed job decides to stop exactly where the uninterrupted one would: the chunk
-boundaries are fixed in strain and the rule sees the same samples.
+Checkpointed jobs keep their last two restart files, ``samples.txt`` and the manifest
+``checkpoint.json`` in ``--outdir`` (:mod:`analysis.checkpoint`); a job resumes only a whole
+checkpoint whose signature (the hash of its start file and of every argument) is its own. Every
+shear chunk starts by reading the checkpoint just written, so a resumed job is the uninterrupted
+one bit for bit, and it stops where the uninterrupted one would: the chunk boundaries are fixed
+in strain and the rule sees the same samples.
 
 A job that fails prints ``<describe> failed: <reason>`` (LAMMPS's ERROR message, or the Python
 exception) and exits with status 1.
@@ -40,6 +42,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from analysis import checkpoint
 from analysis.io import read_lammps_columns, write_timeseries
 from analysis.lammps_plugin import open_lammps
 from analysis.provenance import software_versions
@@ -140,6 +143,11 @@ class Session:
         self.lmp.command(f"variable launcher_tmp equal {expression}")
         return float(self.lmp.extract_variable("launcher_tmp"))
 
+    def set(self, name: str, value: str) -> None:
+        """Set the string variable ``name`` (replacing a ``-var`` one of the same name)."""
+        self.lmp.command(f"variable {name} delete")
+        self.lmp.command(f'variable {name} string "{value}"')
+
     def say(self, message: str) -> None:
         """A line in the log, through LAMMPS so that it keeps its place among LAMMPS's output."""
         self.lmp.command(f'print "{message}"')
@@ -148,34 +156,33 @@ class Session:
     def step(self) -> int:
         return int(self.lmp.extract_global("ntimestep"))
 
-    def checkpoint(self, outdir: Path, sig: str, samples: str | None = None) -> None:
-        """Restart file (and samples) written aside, then renamed, then the signature: a kill
-        never leaves a broken checkpoint, nor one that passes for another run's."""
-        self(f"write_restart {outdir}/restart.tmp")
-        if self.rank == 0:
-            os.replace(outdir / "restart.tmp", outdir / "restart.lmp")
+
+
+class Checkpoints:
+    """Writes a job's checkpoints (:mod:`analysis.checkpoint`): restart file, samples, manifest."""
+
+    def __init__(self, session: Session, args: argparse.Namespace,
+                 resumed: checkpoint.Checkpoint | None) -> None:
+        self.session = session
+        self.args = args
+        self.outdir = Path(args.outdir)
+        self.last = resumed  # kept beside the next one
+
+    def __call__(self, samples: str | None = None) -> None:
+        """Checkpoint now (collective); ``samples``: the sample series to store with it."""
+        self.session(f"write_restart {self.outdir}/restart.tmp")
+        if self.session.rank == 0:
             if samples is not None:
-                _atomic_write_text(outdir / "samples.txt", samples)
-            _atomic_write_text(outdir / "signature", sig)
+                _atomic_write_text(self.outdir / checkpoint.SAMPLES, samples)
+            self.last = checkpoint.record(self.outdir, signature(self.args),
+                                          self.outdir / "restart.tmp", self.session.step,
+                                          self.last)
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
-
-
-def can_resume(args: argparse.Namespace) -> bool:
-    """Whether ``--outdir`` holds a checkpoint of this very run.
-
-    Read-only, so that every rank gives the same answer before LAMMPS starts: another run's
-    files are overwritten by this run's first checkpoint, and the signature, written after
-    each checkpoint, names the run the checkpoint belongs to.
-    """
-    outdir = Path(args.outdir)
-    stored = outdir / "signature"
-    files = [outdir / "restart.lmp", outdir / "samples.txt", stored]
-    return all(f.exists() for f in files) and stored.read_text() == signature(args)
 
 
 def _verdict_attrs(verdict: SteadyState) -> dict[str, Any]:
@@ -220,26 +227,37 @@ def _write_h5(args: argparse.Namespace, frame: pd.DataFrame, verdict: SteadyStat
 # --------------------------------------------------------------------------------------------
 
 
-def run_shear(session: Session, args: argparse.Namespace) -> None:
+def run_shear(session: Session, args: argparse.Namespace,
+              resumed: checkpoint.Checkpoint | None) -> None:
     """Constant-rate shear in chunks until the stop rule or strain_max (see in.shear)."""
     outdir = Path(args.outdir)
+    save = Checkpoints(session, args, resumed)
     session.file(args.input)
     rate = session.value("v_rate")
     dt = session.value("dt")
     chunk = max(1, math.ceil(args.chunk_strain / (rate * dt) - 1e-9))
     nmax = math.ceil(args.strain_max / (rate * dt) - 1e-9)
     start, step0 = time.monotonic(), session.step
+    if resumed:
+        session.say(f"shear: resumed from the checkpoint at step {session.step}"
+                    f" (strain {session.value('v_strain'):.4f})")
     while True:
         if session.step < nmax:
             session(f"run {min(chunk, nmax - session.step)}")
-            session.checkpoint(outdir, signature(args))
-        frame = read_lammps_columns(outdir / "samples.txt", step_column="TimeStep")
+            save()
+        frame = read_lammps_columns(outdir / checkpoint.SAMPLES, step_column="TimeStep")
         verdict = _rule(args, frame["strain"].to_numpy(), frame["sigma_xy"].to_numpy(),
                         at_end=session.step >= nmax)
         _progress(session, args, start, frame["strain"].iloc[-1], frame["sigma_xy"].iloc[-1],
                   verdict, session.step - step0, nmax - session.step)
         if verdict.stop or session.step >= nmax:
             break
+        # the next chunk starts from the checkpoint just written, as a resumed run would
+        restart = outdir / checkpoint.restart_name(session.step)
+        session("clear")
+        session.set("resume", "1")
+        session.set("restart_file", str(restart))
+        session.file(args.input)
     _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, {"dt": dt})
 
 
@@ -252,8 +270,7 @@ def _finish(session: Session, args: argparse.Namespace, done: str, frame: pd.Dat
     session.say(f"{done}, stopped by {verdict.reason}")
     if session.rank == 0:
         _write_h5(args, frame, verdict, extra, units=units)
-        for name in ("samples.txt", "restart.lmp", "signature"):
-            (outdir / name).unlink(missing_ok=True)
+        checkpoint.remove(outdir)
 
 
 def _progress(session: Session, args: argparse.Namespace, start: float, strain: float,
@@ -269,18 +286,20 @@ def _progress(session: Session, args: argparse.Namespace, start: float, strain: 
     )
 
 
-def run_quasistatic(session: Session, args: argparse.Namespace, resume: bool) -> None:
+def run_quasistatic(session: Session, args: argparse.Namespace,
+                    resumed: checkpoint.Checkpoint | None) -> None:
     """Athermal quasi-static shear: tilt steps, each relaxed, until the stop rule or
     strain_max (see in.quasistatic and relax_step.lmp)."""
     outdir = Path(args.outdir)
+    save = Checkpoints(session, args, resumed)
     session.file(args.input)
     dgamma = session.value("v_dgamma")
     relax_setup = "include " + str(Path(args.input).with_name("relax_setup.lmp"))
     relax_step = "include " + str(Path(args.input).with_name("relax_step.lmp"))
     rows: list[list[float]] = []
-    if resume:
+    if resumed:
         done = session.step  # the checkpoint stores the number of steps done as its time step
-        rows = np.loadtxt(outdir / "samples.txt", ndmin=2)[: done + 1].tolist()  # steps 0..done
+        rows = np.loadtxt(outdir / checkpoint.SAMPLES, ndmin=2)[: done + 1].tolist()
         session.say(f"quasistatic: resumed from the checkpoint after {done} steps"
                     f" (strain {done * dgamma:.4f})")
     else:
@@ -305,7 +324,7 @@ def run_quasistatic(session: Session, args: argparse.Namespace, resume: bool) ->
                 session(relax_step)
                 rows.append(_qs_sample(session, k, k * dgamma))
             session(f"reset_timestep {k}")
-            session.checkpoint(outdir, signature(args), _rows_text(rows))
+            save(_rows_text(rows))
         data = np.asarray(rows)
         verdict = _rule(args, data[:, 1], data[:, 5], at_end=k >= nmax)
         _progress(session, args, start, data[-1, 1], data[-1, 5], verdict, k - k0, nmax - k)
@@ -339,19 +358,37 @@ def _rows_text(rows: list[list[float]]) -> str:
     return header + "".join(" ".join(f"{v:.17g}" for v in row) + "\n" for row in rows)
 
 
+def _resume_variables(args: argparse.Namespace,
+                      resumed: checkpoint.Checkpoint | None) -> list[list[str]]:
+    """LAMMPS variables ``resume`` (0 or 1) and ``restart_file`` (the checkpoint to read)."""
+    if resumed is None:
+        return [["resume", "0"], ["restart_file", "none"]]
+    return [["resume", "1"], ["restart_file", str(Path(args.outdir) / resumed.restart)]]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     try:
         if args.job in ("shear", "quasistatic"):
             check_stop_rule(args)  # before any compute is spent
-        resume = can_resume(args) if args.outdir else False
+        resumed, notes = None, []
         if args.outdir:
-            Path(args.outdir).mkdir(parents=True, exist_ok=True)
-        session = Session([*args.var, ["resume", "1" if resume else "0"]])
+            outdir = Path(args.outdir)
+            if (outdir / checkpoint.MANIFEST).exists():
+                resumed, notes = checkpoint.usable(outdir, signature(args))
+            outdir.mkdir(parents=True, exist_ok=True)
+        session = Session([*args.var, *_resume_variables(args, resumed)])
+        for note in notes:
+            session.say(f"{args.job}: {note}")
+        if notes:
+            session.say(f"{args.job}: " + (f"resuming from the checkpoint at step {resumed.step}"
+                                           if resumed else "starting afresh"))
+        if resumed and session.rank == 0:
+            checkpoint.rewind_samples(outdir / checkpoint.SAMPLES, resumed.step)
         if args.job == "shear":
-            run_shear(session, args)
+            run_shear(session, args, resumed)
         elif args.job == "quasistatic":
-            run_quasistatic(session, args, resume)
+            run_quasistatic(session, args, resumed)
         else:
             session.file(args.input)
     except Exception as error:  # noqa: BLE001 - every failure becomes the one-line message

@@ -36,6 +36,7 @@
 #include "pair_spg.h"
 
 #include "atom.h"
+#include "comm.h"
 #include "domain.h"
 #include "error.h"
 #include "force.h"
@@ -68,6 +69,7 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     maximage(0), flip_step(-1)
 {
   time_integrate = 1;
+  restart_global = 1;    // a resumed run keeps the velocities of its last step (see restart())
   force_reneighbor = 1;    // the affine rebuild check triggers builds through next_reneighbor
   next_reneighbor = -1;
   scalar_flag = 1;    // f_ID: the time step allowed by the stiffness bound
@@ -208,6 +210,28 @@ void FixSPGOverdamped::setup_pre_exchange()
       if (mask[i] & groupbit) stream_velocity(x[i], v[i]);
   }
   first_run = 0;
+}
+
+/* ----------------------------------------------------------------------
+   restart state: whether the velocities are those of a step of this fix.
+   A run resumed from a restart file then starts from the velocities the
+   restart holds, the previous step's, as the uninterrupted run does: its
+   first near-field drag is the one the uninterrupted run would compute.
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::write_restart(FILE *fp)
+{
+  if (comm->me != 0) return;
+  const double list[1] = {static_cast<double>(first_run)};
+  const int size = sizeof(list);
+  fwrite(&size, sizeof(int), 1, fp);
+  fwrite(list, sizeof(double), 1, fp);
+}
+
+void FixSPGOverdamped::restart(char *buf)
+{
+  const auto *list = reinterpret_cast<const double *>(buf);
+  first_run = static_cast<int>(list[0]);
 }
 
 /* ----------------------------------------------------------------------

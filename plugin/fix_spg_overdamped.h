@@ -29,6 +29,8 @@ class FixSPGOverdamped : public Fix {
   void reset_dt() override;
   double compute_scalar() override;
   double memory_usage() override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
 
   // time step (in time units) that the stiffness bound allows now
   double stable_dt();
@@ -43,7 +45,7 @@ class FixSPGOverdamped : public Fix {
   int lanczos_iter;    // Lanczos iterations of the lambda_max estimate
   double mobility;     // M = fphi / (6 pi R eta)
   double dt;
-  int first_run;       // 1 until the first run of this fix has been set up
+  int first_run;       // 1 until a run has set the velocities (kept in restart files)
   // box of the last force evaluation (shear only): the affine step maps positions from it
   double boxlo_force[3], h_inv_force[6];
 

@@ -65,7 +65,7 @@ def kill_at_first_checkpoint(workdir: Path, whole_workflow: bool) -> tuple[int, 
     proc = start_snakemake(*table_targets("cluster"), *RUN, cwd=workdir, log=log)
     try:
         pids = wait_for(
-            lambda: (low / "restart.lmp").exists() and lammps_pids(workdir),
+            lambda: (low / "checkpoint.json").exists() and lammps_pids(workdir),
             timeout=300, what="the first checkpoint of the low-rate run",
         )
         if whole_workflow:
@@ -84,7 +84,8 @@ def completed_files(workdir: Path) -> dict[Path, int]:
         path: path.stat().st_mtime_ns
         for path in (workdir / "results").rglob("*")
         if path.is_file()
-        and path.name not in {"restart.lmp", "restart.tmp", "samples.txt", "signature"}
+        and not path.name.startswith("restart.")
+        and path.name not in {"checkpoint.json", "samples.txt"}
     }
 
 
@@ -92,7 +93,7 @@ def assert_resumed_like_uninterrupted(workdir: Path, reference: Path) -> int:
     low = run_dir(workdir, "cluster", "1e-06")
     match = re.search(r"resumed from the checkpoint at step (\d+)", log_of(low).read_text())
     assert match and int(match.group(1)) > 0
-    assert not (low / "restart.lmp").exists()  # a finished run leaves no checkpoint
+    assert not (low / "checkpoint.json").exists()  # a finished run leaves no checkpoint
     resumed, _ = read_timeseries(low / "stress.h5")
     straight, _ = read_timeseries(run_dir(reference, "cluster", "1e-06") / "stress.h5")
     np.testing.assert_array_equal(resumed["TimeStep"], straight["TimeStep"])
@@ -118,7 +119,7 @@ def test_killed_lammps_continues_from_its_last_checkpoint(interrupted: Path, ref
     low = run_dir(interrupted, "cluster", "1e-06")
     # nothing that looks complete, the checkpoint kept
     assert not (low / "stress.h5").exists() and not (low / "final.data").exists()
-    assert (low / "restart.lmp").exists() and (low / "samples.txt").exists()
+    assert (low / "checkpoint.json").exists() and (low / "samples.txt").exists()
     result = snakemake(*table_targets("cluster"), *RUN, cwd=interrupted)
     assert result.returncode == 0, result.stdout[-4000:]
     assert assert_resumed_like_uninterrupted(interrupted, reference) > 0

@@ -51,7 +51,7 @@ def slurm_run(slurm, reference, tmp_path_factory) -> tuple[Path, str]:
     try:
         low = run_dir(workdir, "cluster", "1e-06")
         wait_for(
-            lambda: (low / "restart.lmp").exists() and lammps_pids(workdir),
+            lambda: (low / "checkpoint.json").exists() and lammps_pids(workdir),
             timeout=400, what="the first checkpoint of the low-rate run under SLURM",
         )
         sigkill(lammps_pids(workdir))
@@ -96,7 +96,7 @@ def test_killed_run_was_resubmitted_and_resumed(slurm_run):
     log = log_of(low).read_text()
     match = re.search(r"resumed from the checkpoint at step (\d+)", log)
     assert match and int(match.group(1)) > 0, log[-3000:]
-    assert "failed" in output and not (low / "restart.lmp").exists()
+    assert "failed" in output and not (low / "checkpoint.json").exists()
 
 
 def test_tables_equal_those_of_the_local_run(slurm_run, reference):

@@ -122,15 +122,15 @@ def test_resumed_run_repeats_the_uninterrupted_one(small, tmp_path):
     outdir = tmp_path / "killed"
     proc = launch(small, outdir, strain_max=0.3, chunk=0.05, wait=False)
     deadline = time.monotonic() + 300
-    while not (outdir / "signature").exists() and time.monotonic() < deadline:
+    while not (outdir / "checkpoint.json").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert (outdir / "signature").exists(), "no checkpoint within 300 s"
+    assert (outdir / "checkpoint.json").exists(), "no checkpoint within 300 s"
     for pid in _jobs_under(proc.pid):
         os.kill(pid, signal.SIGKILL)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 1
     assert "quasi-static test killed failed (exit status 137): no ERROR in the log" in stderr
-    assert not (outdir / "stress.h5").exists() and (outdir / "restart.lmp").exists()
+    assert not (outdir / "stress.h5").exists() and any(outdir.glob("restart.*.lmp"))
     resumed = launch(small, outdir, strain_max=0.3, chunk=0.05)
     assert resumed.returncode == 0, resumed.stderr
     assert "resumed from the checkpoint after" in (outdir / "lammps.log").read_text()

@@ -1,7 +1,6 @@
 # Stage 4: steady shear per (law, near-field model, phi, rate, seed), in chunks
 # until the stop rule is met or strain_max is reached. A run killed midway
-# resumes from its checkpoint (restart.lmp, kept beside the outputs with a
-# signature of its inputs).
+# resumes from its last whole checkpoint (analysis/checkpoint.py).
 
 
 rule shear:

@@ -1,0 +1,84 @@
+"""Expected wall time of the shear and quasi-static jobs: their time limits and checkpoints.
+
+Each estimate uses the stiffness of the job's own start configuration: the stability bound
+dt_stable = 2 / (M lambda_max) of the overdamped scheme, which fix spg/overdamped estimates
+(Lanczos) and the statics (for the packings) and every shear run (for its end state) record.
+A shear run takes its time step from that same bound, dt = min(dt_safety dt_stable,
+strain_step_max / gdot), so its step count to strain_max is known before it starts; a
+quasi-static run's relaxations take a number of iterations per strain step that follows the
+contrast between the softest and stiffest response, G dt_stable (fitted on the default
+campaign). The constants are one-core seconds of the default campaign (N = 200); at larger N
+the cost per particle falls, so the estimates err long (``bench/runtime_estimate.out``).
+
+The checkpoint spacing follows: a run checkpoints (and checks its stop rule) every
+``strain_restart`` / 2^k strain units, the largest spacing expected to take at most
+``checkpoint_minutes`` on one core. It depends only on the config and on the recorded
+bounds, not on the machine or the ranks, so the same campaign gives the same chunks anywhere.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: Seconds of a job outside its LAMMPS loops: Python, LAMMPS and plugin start-up, set-up,
+#: output (default campaign: 0.72-1.28 s per shear run, median 0.91 s).
+START_SECONDS = 1.0
+#: One-core seconds per particle and time step of a shear run, without and with near-field
+#: drag (default campaign, N = 200: medians 1.5e-7 and 2.0e-7; N = 10,000: 1.1e-7).
+SHEAR_PARTICLE_STEP = 1.5e-7
+SHEAR_PARTICLE_STEP_NEARFIELD = 2.1e-7
+#: One-core seconds per particle and relaxation iteration of a quasi-static run (0.9-1.6e-7).
+QS_PARTICLE_ITERATION = 1.2e-7
+#: Relaxation iterations per quasi-static step: A (G dt_stable)^-B at fphi = 1 and N = 200
+#: (FIRE, ftol_rel 1e-4, dgamma 1e-3; within 2.4x of all 32 default runs), growing as N^(1/3).
+QS_ITERATIONS_A = 15.3
+QS_ITERATIONS_B = 1.65
+QS_ITERATIONS_N_EXPONENT = 1.0 / 3.0
+QS_ITERATIONS_N_REF = 200
+
+
+def shear_time_step(dt_stable: float, dt_safety: float, strain_step_max: float,
+                    rate_estar: float) -> float:
+    """The time step a shear run takes (in.shear): min(dt_safety dt_stable, strain_step_max /
+    gdot), in eta_s/E*."""
+    return min(dt_safety * dt_stable, strain_step_max / rate_estar)
+
+
+def shear_seconds(n_particles: int, strain: float, rate_estar: float, dt: float,
+                  nearfield: bool) -> float:
+    """Expected one-core wall seconds of a shear run of ``strain`` strain units."""
+    steps = math.ceil(strain / (rate_estar * dt))
+    cost = SHEAR_PARTICLE_STEP_NEARFIELD if nearfield else SHEAR_PARTICLE_STEP
+    return START_SECONDS + steps * n_particles * cost
+
+
+def quasistatic_iterations(n_particles: int, modulus: float, dt_stable_fphi1: float) -> float:
+    """Expected relaxation iterations per strain step of a quasi-static run."""
+    contrast = max(modulus * dt_stable_fphi1, 1e-12)
+    per_step = QS_ITERATIONS_A * contrast ** -QS_ITERATIONS_B
+    return per_step * (n_particles / QS_ITERATIONS_N_REF) ** QS_ITERATIONS_N_EXPONENT
+
+
+def quasistatic_seconds(n_particles: int, strain: float, dgamma: float, modulus: float,
+                        dt_stable_fphi1: float) -> float:
+    """Expected one-core wall seconds of a quasi-static run of ``strain`` strain units."""
+    steps = math.ceil(strain / dgamma - 1e-9)
+    iterations = steps * quasistatic_iterations(n_particles, modulus, dt_stable_fphi1)
+    return START_SECONDS + iterations * n_particles * QS_PARTICLE_ITERATION
+
+
+def time_limit_minutes(seconds: float, ranks: int, attempt: int) -> int:
+    """Scheduler time limit: 3x the expected wall time on ``ranks`` ranks plus 10 minutes,
+    times the attempt (a run that hits its limit resumes from its checkpoint with a longer
+    one)."""
+    return math.ceil((10 + 3 * seconds / max(ranks, 1) / 60) * attempt)
+
+
+def chunk_strain(strain_max: float, seconds: float, strain_restart: float,
+                 checkpoint_minutes: float) -> float:
+    """Strain between checkpoints: strain_restart / 2^k, the largest expected to take at most
+    ``checkpoint_minutes`` on one core (``seconds``: the one-core estimate to strain_max)."""
+    chunk = strain_restart
+    while chunk / strain_max * seconds > 60 * checkpoint_minutes and chunk > 1e-6 * strain_max:
+        chunk /= 2
+    return chunk
