@@ -17,10 +17,15 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e '.[dev]'
 	touch $@
 
+# Built aside, then renamed into place: a job that loads the plugin while it is being
+# rebuilt gets the old one or the new one, never a half-written file.
 $(PLUGIN): $(BIN)/.installed $(wildcard plugin/*.cpp plugin/*.h plugin/CMakeLists.txt plugin/cmake/*.cmake)
-	PATH="$(CURDIR)/$(BIN):$$PATH" cmake -S plugin -B build/plugin \
+	PATH="$(CURDIR)/$(BIN):$$PATH" cmake -S plugin -B build/plugin-build \
 	    -DPython3_EXECUTABLE="$(CURDIR)/$(BIN)/python" -DCMAKE_BUILD_TYPE=Release
-	cmake --build build/plugin --parallel $(CORES)
+	cmake --build build/plugin-build --parallel $(CORES)
+	mkdir -p $(@D)
+	cp build/plugin-build/spgplugin.so $@.tmp
+	mv -f $@.tmp $@
 
 plugin: $(PLUGIN)
 

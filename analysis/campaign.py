@@ -74,7 +74,8 @@ def statics_record(
     dict
         ``N``, ``G`` (median over the axes of 2 dU / (3 delta^2 V)), ``G_spread``,
         ``n_plastic_axes``, ``G_x``, ``G_y``, ``G_z``, ``G_shear`` (d sigma_xy / d gamma),
-        ``G_shear_stderr``, ``Z``, ``Z_no_rattlers``, ``n_rattlers``, ``eps_mean``; E*.
+        ``G_shear_stderr``, ``Z``, ``Z_no_rattlers``, ``n_rattlers``, ``eps_mean``; E*; and
+        ``dt_stable_fphi1``, the stability bound of the overdamped time step at fphi = 1.
     """
     ids = np.arange(1, protocol.n_particles + 1)
     contacts = contact_numbers(contact_pairs, ids, min_contacts=rattler_contacts)
@@ -112,6 +113,7 @@ def statics_record(
             "Z_no_rattlers": contacts.Z_no_rattlers,
             "n_rattlers": contacts.n_rattlers,
             "eps_mean": protocol.sum_eps / protocol.n_contacts if protocol.n_contacts else 0.0,
+            "dt_stable_fphi1": protocol.dt_stable_fphi1,
         }
     )
     return record

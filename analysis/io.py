@@ -715,6 +715,9 @@ class StaticsProtocol:
         Axis ("x", "y", "z") -> (delta (k,), energy (k,)).
     shear : tuple
         (gamma (k,), sigma_xy (k,)).
+    dt_stable_fphi1 : float
+        Stability bound of the overdamped time step in the packing at fphi = 1, 2 / (M
+        lambda_max) (eta_s R^3 / (E* R^3)); NaN in files written before it was recorded.
     """
 
     energy0: float
@@ -725,6 +728,7 @@ class StaticsProtocol:
     sigma_xy0: float
     stretch: dict[str, tuple[np.ndarray, np.ndarray]]
     shear: tuple[np.ndarray, np.ndarray]
+    dt_stable_fphi1: float = float("nan")
 
 
 def read_statics_protocol(path: PathLike) -> StaticsProtocol:
@@ -732,6 +736,7 @@ def read_statics_protocol(path: PathLike) -> StaticsProtocol:
     reference = None
     stretch: dict[str, list[tuple[float, float]]] = {}
     shear: list[tuple[float, float]] = []
+    dt_stable = float("nan")
     with open(path) as handle:
         for raw in handle:
             words = raw.split()
@@ -743,6 +748,8 @@ def read_statics_protocol(path: PathLike) -> StaticsProtocol:
                 stretch.setdefault(words[0][-1], []).append((float(words[1]), float(words[2])))
             elif words[0] == "shear":
                 shear.append((float(words[1]), float(words[2])))
+            elif words[0] == "stability":
+                dt_stable = float(words[2])
     if reference is None:
         raise FileFormatError(path, "no 'reference' line: the statics run did not finish")
     u0, volume, n, ncontact, sumeps, sxy0 = reference
@@ -755,6 +762,7 @@ def read_statics_protocol(path: PathLike) -> StaticsProtocol:
         sigma_xy0=sxy0,
         stretch={k: tuple(np.array(v).T) for k, v in stretch.items()},
         shear=tuple(np.array(shear).T) if shear else (np.empty(0), np.empty(0)),
+        dt_stable_fphi1=dt_stable,
     )
 
 

@@ -258,7 +258,9 @@ def run_shear(session: Session, args: argparse.Namespace,
         session.set("resume", "1")
         session.set("restart_file", str(restart))
         session.file(args.input)
-    _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, {"dt": dt})
+    # the bound of the end state: the next rate starts here (its runtime estimate uses it)
+    extra = {"dt": dt, "dt_stable_end": session.value("f_move")}
+    _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, extra)
 
 
 def _finish(session: Session, args: argparse.Namespace, done: str, frame: pd.DataFrame,

@@ -18,7 +18,13 @@ bounds, not on the machine or the ranks, so the same campaign gives the same chu
 
 from __future__ import annotations
 
+import json
 import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import h5py
 
 #: Seconds of a job outside its LAMMPS loops: Python, LAMMPS and plugin start-up, set-up,
 #: output (default campaign: 0.72-1.28 s per shear run, median 0.91 s).
@@ -67,11 +73,11 @@ def quasistatic_seconds(n_particles: int, strain: float, dgamma: float, modulus:
     return START_SECONDS + iterations * n_particles * QS_PARTICLE_ITERATION
 
 
-def time_limit_minutes(seconds: float, ranks: int, attempt: int) -> int:
-    """Scheduler time limit: 3x the expected wall time on ``ranks`` ranks plus 10 minutes,
-    times the attempt (a run that hits its limit resumes from its checkpoint with a longer
-    one)."""
-    return math.ceil((10 + 3 * seconds / max(ranks, 1) / 60) * attempt)
+def time_limit_minutes(seconds: float, attempt: int, factor: float = 3.0,
+                       margin_minutes: float = 10.0) -> int:
+    """Scheduler time limit in whole minutes: margin + factor x the expected one-core minutes
+    (at least 1), times the attempt. One-core, so on K ranks it errs long by about K."""
+    return max(1, math.ceil(margin_minutes + factor * seconds / 60)) * attempt
 
 
 def chunk_strain(strain_max: float, seconds: float, strain_restart: float,
@@ -82,3 +88,59 @@ def chunk_strain(strain_max: float, seconds: float, strain_restart: float,
     while chunk / strain_max * seconds > 60 * checkpoint_minutes and chunk > 1e-6 * strain_max:
         chunk /= 2
     return chunk
+
+
+def packing_stability(modulus_file: str | Path, seed: int) -> float:
+    """The stability bound at fphi = 1 of the packing of ``seed``, as its statics recorded it
+    (``modulus.json``, ``seeds[].dt_stable_fphi1``)."""
+    records = json.loads(Path(modulus_file).read_text())["seeds"]
+    value = next((r.get("dt_stable_fphi1") for r in records if int(r["seed"]) == seed), None)
+    if value is None or not value > 0:
+        raise ValueError(
+            f"{modulus_file} records no stability bound dt_stable_fphi1 for seed {seed} (its "
+            "statics predate it): rerun them with 'snakemake --forcerun statics'"
+        )
+    return float(value)
+
+
+def end_stability(timeseries: str | Path) -> float:
+    """The stability bound (at the run's fphi) of the end state of a shear run, from its
+    HDF5 attribute ``dt_stable_end``."""
+    with h5py.File(timeseries, "r") as handle:
+        value = handle.attrs.get("dt_stable_end")
+    if value is None or not value > 0:
+        raise ValueError(
+            f"{timeseries} records no dt_stable_end (the run predates it): rerun it with "
+            "'snakemake --forcerun shear'"
+        )
+    return float(value)
+
+
+def shear_job_time_step(config: Mapping[str, Any], rate_estar: float, seed: int,
+                        modulus_file: str | Path, previous: str | Path | None = None) -> float:
+    """The time step a shear run of the campaign ``config`` will take: from the bound of its
+    start state, the end state of the previous (higher) rate's run ``previous`` or the packing
+    of ``seed`` (its statics in ``modulus_file``)."""
+    shear = config["shear"]
+    if previous is not None:
+        dt_stable = end_stability(previous)
+    else:
+        dt_stable = packing_stability(modulus_file, seed) / shear["fphi"]
+    return shear_time_step(dt_stable, shear["dt_safety"], shear["strain_step_max"], rate_estar)
+
+
+def shear_job_seconds(config: Mapping[str, Any], rate_estar: float, nearfield: str, seed: int,
+                      modulus_file: str | Path, previous: str | Path | None = None) -> float:
+    """Expected one-core seconds of a shear run of the campaign to its strain_max."""
+    dt = shear_job_time_step(config, rate_estar, seed, modulus_file, previous)
+    return shear_seconds(config["n_particles"], config["shear"]["strain_max"], rate_estar, dt,
+                         nearfield=nearfield != "none")
+
+
+def quasistatic_job_seconds(config: Mapping[str, Any], seed: int,
+                            modulus_file: str | Path) -> float:
+    """Expected one-core seconds of a quasi-static run of the campaign to its strain_max."""
+    qs = config["quasistatic"]
+    modulus = json.loads(Path(modulus_file).read_text())["G"]
+    return quasistatic_seconds(config["n_particles"], qs["strain_max"], qs["dgamma"], modulus,
+                               packing_stability(modulus_file, seed))

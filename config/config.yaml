@@ -64,3 +64,8 @@ ordering:
 fits:
   hb_rate_G_max: 1.0e-2      # highest eta_s*gdot/G of the HB and master-curve fits: above
                              # it the stress saturates (the drag acts on the non-affine motion)
+
+jobs:                          # how long jobs are cut and limited (analysis/runtime.py)
+  checkpoint_minutes: 10       # a checkpoint at least every 10 expected one-core minutes
+  time_limit_factor: 3         # scheduler time limit: (10 + 3 x expected minutes) x attempt
+  time_limit_margin_minutes: 10

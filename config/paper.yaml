@@ -1,5 +1,5 @@
-# The paper-scale campaign (N = 10,000): run it on a cluster, see README
-# "Running on a cluster". Units: R = 1, E* = 1, eta_s = 1.
+# The paper-scale campaign (N = 10,000): run it on a cluster (docs/cluster.md).
+# Units: R = 1, E* = 1, eta_s = 1.
 
 campaign: paper
 n_particles: 10000
@@ -63,3 +63,8 @@ ordering:
 
 fits:
   hb_rate_G_max: 1.0e-2      # HB and master-curve fits over 1e-5 ... 1e-2 (saturation above)
+
+jobs:                          # how long jobs are cut and limited (analysis/runtime.py)
+  checkpoint_minutes: 10       # a checkpoint at least every 10 expected one-core minutes
+  time_limit_factor: 3         # scheduler time limit: (10 + 3 x expected minutes) x attempt
+  time_limit_margin_minutes: 10

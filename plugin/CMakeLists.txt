@@ -1,7 +1,7 @@
 # SPG plugin for LAMMPS. GPL-2.0-or-later.
 #
 # Builds spgplugin.so against the LAMMPS of the PyPI `lammps` wheel:
-#   cmake -S plugin -B build/plugin -DPython3_EXECUTABLE=.venv/bin/python
+#   cmake -S plugin -B build/plugin-build -DPython3_EXECUTABLE=.venv/bin/python
 # (or -DLAMMPS_ROOT=<site-packages>/lammps); see cmake/FindLAMMPS.cmake.
 cmake_minimum_required(VERSION 3.16)
 project(spgplugin LANGUAGES CXX)

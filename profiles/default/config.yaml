@@ -10,7 +10,7 @@ latency-wait: 5
 # the lammps wheel). 1 and 2 ranks agree to round-off; at small N one rank is fastest.
 # Snakemake reserves `threads` cores per job: keep it equal to `tasks`. OpenMP is no
 # alternative here: pair spg has no /omp style, and `-sf omp` only threads the
-# neighbour lists, and it was far slower (README, "Running on a cluster").
+# neighbour lists, and it was far slower (docs/cluster.md).
 set-threads:
   shear: 1
 set-resources:

@@ -33,9 +33,9 @@ default-resources:
   runtime: 60              # minutes, for the rules without an estimate of their own
   mem_mb: 2000
 
-# Per rule. The shear rule brings its own estimates (workflow/rules/common.smk):
-# runtime = 3x the expected one-core cost + 10 min, from N, rate, strain and the
-# measured cost per particle-step; mem_mb from N. On a partition whose MaxTime is
+# Per rule. The shear and quasi-static rules bring their own estimates (analysis/runtime.py):
+# runtime = (10 + 3x the expected one-core minutes) x the attempt, from the stiffness of
+# each run's start configuration (config key jobs); mem_mb from N. On a partition whose MaxTime is
 # shorter than the longest run, set `shear: runtime:` to that MaxTime: a run that
 # hits the limit is resubmitted (retries) and continues from its last checkpoint.
 set-threads:
@@ -46,7 +46,7 @@ set-resources:
     nodes: 1               # all ranks on one node, where mpirun starts them
     # the launcher: the mpirun (hydra) of the wheel's mpich. `srun --mpi=pmi2
     # --kill-on-bad-exit=1` would spread ranks over nodes, but with this mpich it
-    # failed in MPI_Init in 2 of 12 starts on the test cluster (README)
+    # failed in MPI_Init in 2 of 12 starts on the test cluster (docs/cluster.md)
     mpi: mpirun
   compress:
     runtime: 240           # soft laws relax slowly (minutes per step at N = 10,000)

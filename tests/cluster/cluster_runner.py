@@ -133,12 +133,16 @@ def lammps_pids(workdir: Path) -> list[int]:
     return pids
 
 
-def sigkill(pids: list[int]) -> None:
+def signal_all(pids: list[int], signum: int) -> None:
     for pid in pids:
         try:
-            os.kill(pid, signal.SIGKILL)
+            os.kill(pid, signum)
         except ProcessLookupError:
             pass
+
+
+def sigkill(pids: list[int]) -> None:
+    signal_all(pids, signal.SIGKILL)
 
 
 def read_tables(workdir: Path, campaign: str) -> dict[str, pd.DataFrame]:

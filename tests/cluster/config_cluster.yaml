@@ -50,3 +50,8 @@ ordering:
   threshold: 0.5
 fits:
   hb_rate_G_max: null
+
+jobs:                          # how long jobs are cut and limited (analysis/runtime.py)
+  checkpoint_minutes: 10       # a checkpoint at least every 10 expected one-core minutes
+  time_limit_factor: 3         # scheduler time limit: (10 + 3 x expected minutes) x attempt
+  time_limit_margin_minutes: 10

@@ -210,6 +210,11 @@ class SlurmCluster:
         rows = (line.split("|") for line in out.splitlines() if line.strip())
         return {row[0]: (row[1], row[2]) for row in rows}
 
+    def show_job(self, jobid: str) -> dict[str, str]:
+        """``scontrol show job``: its fields (JobState, Reason, TimeLimit, ...) by name."""
+        out = self.command("scontrol", "show", "job", "-o", jobid).stdout
+        return dict(word.split("=", 1) for word in out.split() if "=" in word)
+
     def logs(self) -> str:
         parts = []
         for path in sorted((self.root / "log").glob("*.log")):

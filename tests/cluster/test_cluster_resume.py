@@ -4,14 +4,12 @@ Both tests start from a copy of the reference campaign in which the low-rate she
 (about 370,000 steps, checkpoints every 0.5 strain) and everything after it is missing,
 as in a campaign that was interrupted in its last stage.
 
-Tolerance: a resumed run repeats the uninterrupted one to round-off. Checkpoints are
-written only between two `run` commands, where the uninterrupted run too sets up
-again (forces recomputed for the box that fix deform has just changed; the source of
-the first-step discrepancy of lammps issue 2944), so the resumed run sees the same
-state. Measured: the samples agree to 1.5e-14 of the largest stress and the steady
-means to 3e-16 (round-off: atoms are ordered differently after read_restart); the test
-allows 1e-8 and 1e-9. (Had the uninterrupted run been one single `run`, the re-setup
-at a checkpoint would have moved the stresses just after it by 8e-7, decaying.)
+Tolerance: a resumed run is the uninterrupted one bit for bit. Every chunk, in both,
+starts by reading the checkpoint just written, at the same strain (where LAMMPS sets up
+again, recomputing the forces for the box that fix deform has just changed: the source of
+the first-step discrepancy of lammps issue 2944). The test allows 1e-8 and 1e-9 of the
+largest stress, so that it keeps its meaning on a LAMMPS whose restart files lose bits;
+tests/plugin/test_resume.py holds the near-field runs to 1e-12.
 """
 
 from __future__ import annotations

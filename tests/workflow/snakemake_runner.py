@@ -20,15 +20,23 @@ def snakemake(*args: str, cwd: Path, timeout: float = 120.0) -> subprocess.Compl
     The command is killed (not only terminated) at the timeout: Snakemake ignores
     SIGTERM while it waits for jobs.
     """
-    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-    return subprocess.run(
-        [SNAKEMAKE, "--snakefile", str(REPO / "Snakefile"), "--directory", str(cwd), *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=env,
-    )
+    return subprocess.run(_command(args, cwd), cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, env=_env())
+
+
+def start_snakemake(*args: str, cwd: Path, stdout) -> subprocess.Popen:
+    """Start snakemake as :func:`snakemake` does, without waiting; output to ``stdout``."""
+    return subprocess.Popen(_command(args, cwd), cwd=cwd, stdout=stdout,
+                            stderr=subprocess.STDOUT, text=True, env=_env())
+
+
+def _command(args: tuple[str, ...], cwd: Path) -> list[str]:
+    return [SNAKEMAKE, "--snakefile", str(REPO / "Snakefile"), "--directory", str(cwd), *args]
+
+
+def _env() -> dict[str, str]:
+    """This Python's folder first on PATH (its snakemake, lmp and mpirun)."""
+    return {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
 
 
 def load_config(path: Path) -> dict:

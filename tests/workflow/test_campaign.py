@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import re
+import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from snakemake_runner import TINY, load_config, snakemake
+from snakemake_runner import TINY, load_config, snakemake, start_snakemake
 
+from analysis import runtime
 from analysis.io import read_timeseries
 
 pytestmark = [pytest.mark.workflow, pytest.mark.slow]
@@ -28,13 +32,34 @@ FIGURES = [
 ]
 
 
+SECOND: dict[str, subprocess.CompletedProcess] = {}
+
+
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory) -> Path:
-    """Working directory of one complete run of the tiny campaign."""
+    """Working directory of one complete run of the tiny campaign; while it ran, a second
+    Snakemake was started on the same directory (its result in SECOND["run"])."""
     workdir = tmp_path_factory.mktemp("tiny")
-    result = snakemake("--cores", "2", "--configfile", str(TINY), cwd=workdir, timeout=900)
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    args = ["--cores", "2", "--configfile", str(TINY)]
+    with open(workdir / "first.out", "w") as out:
+        first = start_snakemake(*args, cwd=workdir, stdout=out)
+        deadline = time.monotonic() + 300
+        while not list((workdir / "results").rglob("*.data")) and time.monotonic() < deadline:
+            assert first.poll() is None, (workdir / "first.out").read_text()[-3000:]
+            time.sleep(0.2)
+        SECOND["run"] = snakemake(*args, cwd=workdir, timeout=300)
+        first.wait(timeout=900)
+    assert first.returncode == 0, (workdir / "first.out").read_text()[-3000:]
     return workdir
+
+
+def test_second_workflow_on_the_same_campaign_is_refused(campaign: Path):
+    """Snakemake's lock: the second one stops at once, the first finished unharmed (its
+    tables are checked by the tests below)."""
+    second = SECOND["run"]
+    assert second.returncode != 0
+    assert "Directory cannot be locked" in second.stdout + second.stderr
+    assert "LockException" in second.stdout + second.stderr
 
 
 def test_every_table_and_figure_is_made(campaign: Path):
@@ -63,6 +88,39 @@ def test_second_run_has_nothing_to_do(campaign: Path):
     result = snakemake("--cores", "2", "--configfile", str(TINY), cwd=campaign)
     assert result.returncode == 0, result.stderr
     assert "Nothing to be done" in result.stdout + result.stderr
+
+
+def _planned_rules(campaign: Path, configfile: Path) -> dict[str, int]:
+    """The jobs per rule that a dry run with ``configfile`` would run."""
+    result = snakemake("-n", "--configfile", str(configfile), cwd=campaign)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    out = result.stdout + result.stderr
+    if "Nothing to be done" in out:
+        return {}
+    table = out.split("Job stats:", 1)[1].split("total", 1)[0]
+    rows = (line.split() for line in table.splitlines()[3:] if line.strip())
+    return {name: int(count) for name, count in rows}
+
+
+@pytest.mark.parametrize("edit, expected", [
+    # a comment, and a key that changes neither a result nor how it is cut
+    (lambda text: text + "\n# a comment no rule reads\n", {}),
+    (lambda text: re.sub(r"time_limit_factor: \S+", "time_limit_factor: 5", text), {}),
+    # a key only the fits read: the fits and what follows them
+    (lambda text: re.sub(r"hb_rate_G_max: \S+", "hb_rate_G_max: 0.02", text),
+     {"fit_flow": 1, "figure": 7, "all": 1}),
+    # a key only the aggregation of the flow runs reads: it, and what follows it
+    (lambda text: re.sub(r"threshold: \S+", "threshold: 0.6", text),
+     {"aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
+], ids=["comment", "time-limit", "fits-key", "ordering-key"])
+def test_a_config_edit_reruns_only_the_stages_that_read_it(campaign: Path, tmp_path: Path,
+                                                           edit, expected):
+    text = TINY.read_text()
+    edited = edit(text)
+    assert edited != text
+    configfile = tmp_path / "edited.yaml"
+    configfile.write_text(edited)
+    assert _planned_rules(campaign, configfile) == expected
 
 
 def test_tables_cover_the_grid(campaign: Path):
@@ -133,6 +191,31 @@ def test_quasistatic_runs_record_their_protocol(campaign: Path):
     assert (frame["fnorm"] <= 1.0001 * attrs["ftol"]).all()  # every step relaxed
     assert attrs["relax"] == config["quasistatic"]["relax"]
     assert attrs["config"]["quasistatic"] == config["quasistatic"]
+
+
+def test_runtime_estimates_take_the_time_step_of_each_run(campaign: Path):
+    """The estimate behind a shear run's time limit and checkpoints assumes the time step the
+    run then takes: from the stiffness of its start state (packing or previous rate)."""
+    config = load_config(TINY)
+    results = campaign / "results" / "tiny"
+    rates = [format(r, ".6g") for r in sorted(config["shear"]["rates"], reverse=True)]
+    runs = sorted((results / "shear").rglob("stress.h5"))
+    assert len(runs) > 0
+    for h5 in runs:
+        frame, attrs = read_timeseries(h5)
+        law, phi = attrs["law"], format(attrs["phi"], ".6g")
+        i = rates.index(format(attrs["rate"], ".6g"))
+        previous = None
+        if i > 0:
+            previous = h5.parents[2] / f"rate_G~{rates[i - 1]}" / h5.parent.name / "stress.h5"
+        estimated = runtime.shear_job_time_step(
+            config, attrs["rate_Estar"], attrs["seed"],
+            results / "statics" / f"law~{law}" / f"phi~{phi}" / "modulus.json", previous)
+        # the same bound, Lanczos's top Ritz value plus its residual, from another start
+        # vector (write_data and read_data reorder the atoms): up to 12% apart at N = 64,
+        # where a Hertz constant was 17-33x off for the stiff laws
+        assert attrs["dt"] == pytest.approx(estimated, rel=0.25), h5
+        assert attrs["stop_rule"]["chunk_strain"] == config["shear"]["strain_restart"]
 
 
 def test_report_has_every_figure_with_its_caption(campaign: Path):

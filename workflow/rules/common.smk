@@ -5,6 +5,8 @@ import sys
 from itertools import product
 from pathlib import Path
 
+from analysis import runtime
+
 
 def fmt(x):
     """The one spelling of a number in paths and wildcards: 0.8 and 0.80 -> '0.8'."""
@@ -67,6 +69,7 @@ LOGS = f"logs/{CAMPAIGN}"
 BENCH = f"benchmarks/{CAMPAIGN}"
 SHEAR = config["shear"]
 QUASISTATIC = config["quasistatic"]
+JOBS = config["jobs"]
 RATE_UNITS = SHEAR["rate_units"]
 PHIS = sorted(fmt(p) for p in config["phi"])
 SEEDS = [str(s) for s in config["seeds"]]
@@ -79,10 +82,11 @@ def rates_for(law):
     return [fmt(r) for r in sorted(rates, reverse=True)]
 
 
-def stop_rule_args(section):
-    """Launcher options of the stop rule of a config section (shear or quasistatic)."""
+def stop_rule_args(section, chunk_strain):
+    """Launcher options of the stop rule of a config section (shear or quasistatic), checked
+    every ``chunk_strain``."""
     args = [
-        "--chunk-strain", section["strain_restart"],
+        "--chunk-strain", format(chunk_strain, ".10g"),
         "--precision", section["precision"],
         "--strain-steady-min", section["strain_steady_min"],
         "--strain-max", section["strain_max"],
@@ -253,9 +257,12 @@ def shear_start(wildcards):
 
 
 def shear_inputs(wildcards):
-    inputs = {"start": shear_start(wildcards)}
-    if RATE_UNITS == "G":
-        inputs["modulus"] = MODULUS.format(law=wildcards.law, phi=wildcards.phi)
+    """The start configuration, the statics (G, the packing's stiffness) and, for a chained
+    rate, the previous run's series (the stiffness of its end state)."""
+    start = shear_start(wildcards)
+    inputs = {"start": start, "modulus": MODULUS.format(law=wildcards.law, phi=wildcards.phi)}
+    if start.endswith("final.data"):
+        inputs["previous"] = start.replace("final.data", "stress.h5")
     return inputs
 
 
@@ -292,55 +299,53 @@ def statics_files(name):
     return files
 
 
-# ---- resources of a shear run (the profiles set threads, MPI ranks and the launcher)
-
-# the stiffness time step in units of eta_s/G, low so that the estimate errs long
-# (N = 64, Hertz, phi = 0.85: G dt = 5.4 from the Gershgorin bound, 15 from Lanczos)
-G_DT_STIFF = 4.0
-# seconds per particle-step on one core: pair forces, plus neighbour-list rebuilds
-# that grow with the strain per step (bench/bench_plugin.out, N = 10,000: 1.1e-7 s at
-# 1e-5 strain per step, 7.9e-7 s at 1e-3)
-COST_PARTICLE_STEP = 1.1e-7
-COST_PARTICLE_STRAIN = 6.8e-4
+# ---- expected wall time of the long jobs: time limits and checkpoint spacing
+# (analysis/runtime.py: from the stiffness of each run's own start configuration)
 
 
-def shear_seconds(wildcards):
-    """Expected one-core seconds of a shear run: steps x N x cost per particle-step.
-
-    The strain per step is min(x G dt, strain_step_max), x = eta_s gdot / G (rates in
-    units of E* take G ~ 0.01 E*). This reproduces MODEL.md's costs: 0.6-0.8 s per
-    strain unit for N = 1000 at x >= 1e-3, 25 s at x = 1e-6.
-    """
-    x = float(wildcards.rate) if RATE_UNITS == "G" else float(wildcards.rate) / 0.01
-    per_step = min(x * G_DT_STIFF, SHEAR["strain_step_max"])
-    steps = SHEAR["strain_max"] / per_step
-    cost = COST_PARTICLE_STEP + COST_PARTICLE_STRAIN * per_step
-    return steps * config["n_particles"] * cost
+def _present(input):
+    """Whether a job's inputs exist (resources are evaluated again once they do)."""
+    return all(Path(f).exists() for f in input)
 
 
-def shear_runtime(wildcards, attempt):
-    """Minutes of the time limit: 3x the expected one-core cost plus 10, times the attempt.
+def shear_seconds(wildcards, input):
+    """Expected one-core seconds of a shear run to strain_max, from the stiffness of its start
+    state (the end of the next higher rate, or the packing)."""
+    return runtime.shear_job_seconds(
+        config, float(rate_estar(wildcards, input)), wildcards.nearfield, int(wildcards.seed),
+        input.modulus, input.get("previous"),
+    )
 
-    A run that hits its limit is resubmitted (profile `retries`) with a longer one and
-    continues from its last checkpoint.
-    """
-    return int(10 + 3 * shear_seconds(wildcards) / 60 * attempt)
+
+def quasistatic_seconds(wildcards, input):
+    """Expected one-core seconds of a quasi-static run to strain_max."""
+    return runtime.quasistatic_job_seconds(config, int(wildcards.seed), input.modulus)
+
+
+def time_limit(seconds):
+    """Resource function: minutes of a job's time limit, growing with the attempt; a run
+    that hits it is resubmitted (profile `retries`) and continues from its checkpoint."""
+
+    def minutes(wildcards, input, attempt):
+        expected = seconds(wildcards, input) if _present(input) else 0.0
+        return runtime.time_limit_minutes(
+            expected, attempt, factor=JOBS["time_limit_factor"],
+            margin_minutes=JOBS["time_limit_margin_minutes"],
+        )
+
+    return minutes
+
+
+def chunk(section, seconds, wildcards, input):
+    """Strain between the checkpoints of a run: strain_restart, halved until a chunk is
+    expected to take at most jobs.checkpoint_minutes on one core."""
+    return runtime.chunk_strain(section["strain_max"], seconds(wildcards, input),
+                                section["strain_restart"], JOBS["checkpoint_minutes"])
 
 
 def shear_mem_mb(wildcards, attempt):
     """MB: LAMMPS takes ~5 kB per particle; the rest is Snakemake, mpirun and launchers."""
     return (1000 + config["n_particles"] // 20) * attempt
-
-
-# one-core seconds per particle and strain unit of a quasi-static run: the worst case
-# measured (FIRE to ftol_rel 1e-4, dgamma 1e-3, N = 200: n = 5 at phi = 0.70, 0.33 s)
-COST_QS_PARTICLE_STRAIN = 0.5
-
-
-def quasistatic_runtime(wildcards, attempt):
-    """Minutes of the time limit of a quasi-static run (3x the worst-case estimate + 10)."""
-    seconds = COST_QS_PARTICLE_STRAIN * config["n_particles"] * QUASISTATIC["strain_max"]
-    return int(10 + 3 * seconds / 60 * attempt)
 
 
 def provenance(*sections):
@@ -402,7 +407,8 @@ def quasistatic_params(wildcards, input):
     return job_args(
         "quasistatic", "--input", f"{INPUTS}/in.quasistatic", "--outdir", run_dir,
         "--start", input.packing, "--h5", f"{run_dir}/stress.h5",
-        "--attrs", json.dumps(attrs), *stop_rule_args(QUASISTATIC),
+        "--attrs", json.dumps(attrs),
+        *stop_rule_args(QUASISTATIC, chunk(QUASISTATIC, quasistatic_seconds, wildcards, input)),
         data_in=input.packing,
         law=law_args(wildcards.law),
         inputs=INPUTS,
@@ -417,6 +423,7 @@ def shear_params(wildcards, input):
     """Launcher arguments of one shear run: its HDF5 attributes, stop rule, LAMMPS variables."""
     run_dir = RUN_DIR.format(**wildcards)
     rate = rate_estar(wildcards, input)
+    chunk_strain = chunk(SHEAR, shear_seconds, wildcards, input)
     attrs = {
         "law": wildcards.law,
         "nearfield": wildcards.nearfield,
@@ -431,14 +438,14 @@ def shear_params(wildcards, input):
     return job_args(
         "shear", "--input", f"{INPUTS}/in.shear", "--outdir", run_dir,
         "--start", input.start, "--h5", f"{run_dir}/stress.h5",
-        "--attrs", json.dumps(attrs), *stop_rule_args(SHEAR),
+        "--attrs", json.dumps(attrs), *stop_rule_args(SHEAR, chunk_strain),
         data_in=input.start,
         law=law_args(wildcards.law),
         nearfield=nearfield_args(wildcards.nearfield),
         ghost_velocity=ghost_velocity(wildcards),
         rate=rate,
         strain_sample=SHEAR["strain_sample"],
-        strain_restart=SHEAR["strain_restart"],
+        strain_restart=format(chunk_strain, ".10g"),
         dt_safety=SHEAR["dt_safety"],
         strain_step_max=SHEAR["strain_step_max"],
         fphi=SHEAR["fphi"],

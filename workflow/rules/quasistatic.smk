@@ -7,6 +7,7 @@
 rule quasistatic:
     input:
         packing=PACKING,
+        modulus=MODULUS,
     output:
         timeseries=f"{QS_DIR}/stress.h5",
         final=f"{QS_DIR}/final.data",
@@ -17,7 +18,7 @@ rule quasistatic:
     conda:
         "../envs/spg.yaml"
     resources:
-        runtime=quasistatic_runtime,
+        runtime=time_limit(quasistatic_seconds),
         mem_mb=shear_mem_mb,
         tasks=1,
         mpi="",

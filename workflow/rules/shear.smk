@@ -16,7 +16,7 @@ rule shear:
     conda:
         "../envs/spg.yaml"
     resources:
-        runtime=shear_runtime,
+        runtime=time_limit(shear_seconds),
         mem_mb=shear_mem_mb,
         # MPI ranks and their launcher: the profiles set them (profiles/*/config.yaml)
         tasks=1,

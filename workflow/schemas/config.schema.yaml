@@ -5,7 +5,7 @@ description: >
 type: object
 additionalProperties: false
 required: [campaign, n_particles, polydispersity, radius_distribution, seeds, laws, phi,
-           packing, statics, quasistatic, shear, nearfield, ordering, fits]
+           packing, statics, quasistatic, shear, nearfield, ordering, fits, jobs]
 properties:
   campaign:
     description: >
@@ -169,8 +169,9 @@ properties:
       strain_window:
         description: >
           null: the steady window starts where the start-up transient ends, found in
-          the sigma_xy series (README, "Stop rule"); a number: the fixed last
-          strain_window strain units (the paper's choice, 80 of 100).
+          the sigma_xy series (docs/campaign.md, "The zero-rate limit and the stop
+          rule"); a number: the fixed last strain_window strain units (the paper's
+          choice, 80 of 100).
         type: [number, "null"]
         exclusiveMinimum: 0.0
         default: null
@@ -244,8 +245,9 @@ properties:
       strain_window:
         description: >
           null: the steady window starts where the start-up transient ends, found in
-          the sigma_xy series (README, "Stop rule"); a number: the fixed last
-          strain_window strain units (the paper's choice, 80 of 100).
+          the sigma_xy series (docs/campaign.md, "The zero-rate limit and the stop
+          rule"); a number: the fixed last strain_window strain units (the paper's
+          choice, 80 of 100).
         type: [number, "null"]
         exclusiveMinimum: 0.0
         default: null
@@ -335,3 +337,34 @@ properties:
         type: [number, "null"]
         exclusiveMinimum: 0.0
         default: null
+  jobs:
+    description: >
+      How the long LAMMPS jobs (shear and quasi-static runs) are cut into checkpointed
+      chunks and how long a scheduler lets them run. Each job's one-core wall time is
+      estimated from the stiffness of its own start configuration (analysis/runtime.py).
+    type: object
+    additionalProperties: false
+    required: [checkpoint_minutes, time_limit_factor, time_limit_margin_minutes]
+    properties:
+      checkpoint_minutes:
+        description: >
+          A checkpoint (and a stop-rule check) at least every this many minutes of
+          expected one-core time: the chunk strain is strain_restart / 2^k, the largest
+          that fits. It depends on the config and the recorded stiffness only, so the same
+          campaign is cut the same way on any machine.
+        type: number
+        exclusiveMinimum: 0.0
+        default: 10
+      time_limit_factor:
+        description: >
+          Time limit (resource runtime, minutes) = (time_limit_margin_minutes +
+          time_limit_factor x the expected one-core minutes) x the attempt; a run that
+          reaches it is resubmitted (profile retries) and resumes from its checkpoint.
+        type: number
+        exclusiveMinimum: 0.0
+        default: 3
+      time_limit_margin_minutes:
+        description: Minutes added to every time limit (start-up, a slow node, a queue).
+        type: number
+        minimum: 0.0
+        default: 10
