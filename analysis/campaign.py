@@ -56,7 +56,7 @@ def even_part(
 
 
 def statics_record(
-    protocol: StaticsProtocol, contact_pairs: np.ndarray, rattler_contacts: int = 4
+    protocol: StaticsProtocol, contact_pairs: np.ndarray, rattler_contacts: int
 ) -> dict[str, Any]:
     """Contacts, overlap and the two shear moduli of one packing.
 
@@ -144,12 +144,15 @@ def flow_record(
     ordering_threshold
         Layering score above which the run counts as ordered.
     modulus
-        G of its (law, phi), to report the rate as eta_s gdot / G.
+        G of its (law, phi), to report a rate set in units of E* as eta_s gdot / G.
     """
     steady = steady_stresses(frame, float(attrs["strain_transient"]), extra={"Z": "Z"})
     score = layering_order(final.positions, final.box)
     nearfield = str(attrs["nearfield"])
     rate_estar = float(attrs["rate_Estar"])
+    # a rate set in units of G is that grid value exactly (rate_Estar was rounded from it)
+    nominal = attrs["rate_units"] == "G"
+    rate_G = float(attrs["rate"]) if nominal else rate_estar / modulus if modulus else np.nan
     return {
         "law": attrs["law"],
         "nearfield": "mu" if nearfield.startswith("mu") else nearfield,
@@ -157,7 +160,7 @@ def flow_record(
         "phi": float(attrs["phi"]),
         "seed": int(attrs["seed"]),
         "rate_Estar": rate_estar,
-        "rate_G": rate_estar / modulus if modulus else np.nan,
+        "rate_G": rate_G,
         **{k: v for k, v in steady.items()},
         "strain_transient": float(attrs["strain_transient"]),
         "stop_reason": str(attrs["stop_reason"]),

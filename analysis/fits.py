@@ -56,15 +56,7 @@ from typing import Any
 import numpy as np
 from scipy import optimize, stats
 
-from analysis.errors import (
-    BelowCriticalError,
-    FitDidNotConvergeError,
-    InvalidSigmaError,
-    InvalidValueError,
-    NonFiniteDataError,
-    ShapeMismatchError,
-    TooFewPointsError,
-)
+from analysis.errors import FitError, TooFewPointsError, require_finite
 
 #: Experimental microgel master curve (offset, k, m): sigma/sigma_y = 1 + 150 (gdot eta_s/G)^0.45.
 EXPERIMENTAL_MICROGEL: tuple[float, float, float] = (1.0, 150.0, 0.45)
@@ -268,19 +260,20 @@ def _prepare(
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if x.ndim != 1 or x.shape != y.shape:
-        raise ShapeMismatchError({x_name: x.shape, "y": y.shape}, f"{x_name} and y of shape (n,)")
-    for name, array in ((x_name, x), ("y", y)):
-        bad = np.flatnonzero(~np.isfinite(array))
-        if bad.size:
-            raise NonFiniteDataError(name, bad)
+        shapes = {x_name: x.shape, "y": y.shape}
+        raise ValueError(f"shapes {shapes} do not satisfy: {x_name} and y of shape (n,)")
+    require_finite(x, x_name)
+    require_finite(y, "y")
     s = None
     if sigma is not None:
         s = np.asarray(sigma, dtype=float)
         if s.shape != x.shape:
-            raise ShapeMismatchError({x_name: x.shape, "sigma": s.shape}, "sigma of shape (n,)")
+            shapes = {x_name: x.shape, "sigma": s.shape}
+            raise ValueError(f"shapes {shapes} do not satisfy: sigma of shape (n,)")
         bad = np.flatnonzero(~(np.isfinite(s) & (s > 0)))
         if bad.size:
-            raise InvalidSigmaError(bad, s[bad])
+            raise FitError("sigma must be positive and finite; bad entries "
+                           f"{s[bad][:10].tolist()} at {bad[:10].tolist()}")
     if x.size < n_params + 1:
         raise TooFewPointsError(int(x.size), n_params, model)
     return x, y, s
@@ -331,7 +324,7 @@ def _run(
             max_nfev=2000 * (len(free) + 1),
         )
     if solution.status <= 0 or not np.all(np.isfinite(solution.x)):
-        raise FitDidNotConvergeError(model, str(solution.message))
+        raise FitError(f"{model}: least squares did not converge: {solution.message}")
     p = solution.x
     full[free] = p
     n, k = y.size, len(free)
@@ -411,11 +404,11 @@ def _weighted_lstsq(design: np.ndarray, y: np.ndarray, w: np.ndarray,
 
 def _check_phi_c(phi: np.ndarray, phi_c: float | None) -> None:
     if phi_c is not None:
-        if not np.isfinite(phi_c):
-            raise InvalidValueError("phi_c", phi_c, "must be finite")
+        require_finite(phi_c, "phi_c")
         below = phi[phi <= phi_c]
         if below.size:
-            raise BelowCriticalError(phi_c, below)
+            raise FitError(f"volume fractions {below.tolist()} are not above "
+                           f"phi_c = {float(phi_c)}")
 
 
 def _phi_c_grid(phi: np.ndarray, n: int = 120) -> np.ndarray:
@@ -457,12 +450,13 @@ def fit_phi_power_law(
 
     Raises
     ------
-    TooFewPointsError, NonFiniteDataError, InvalidSigmaError, ShapeMismatchError
-        Bad or insufficient data.
-    BelowCriticalError
-        A volume fraction at or below a fixed ``phi_c``.
-    FitDidNotConvergeError
-        The optimiser failed.
+    TooFewPointsError
+        Fewer than p + 1 points.
+    FitError
+        Non-positive or non-finite sigma, a volume fraction at or below a fixed ``phi_c``,
+        or an optimiser that failed.
+    ValueError
+        NaN or inf data, mismatched shapes, a non-finite ``phi_c``.
     """
     free = [0] + ([1] if phi_c is None else []) + ([2] if exponent is None else [])
     phi, y, s = _prepare(phi, y, sigma, len(free), "phi_power_law", "phi")
@@ -525,8 +519,7 @@ def fit_contacts(
 
     Raises
     ------
-    TooFewPointsError, NonFiniteDataError, InvalidSigmaError, ShapeMismatchError,
-    BelowCriticalError, FitDidNotConvergeError
+    TooFewPointsError, FitError, ValueError
         As for :func:`fit_phi_power_law`.
     """
     free = ([0] if Z_c is None else []) + [1] + ([2] if phi_c is None else []) + [3]
@@ -622,9 +615,9 @@ def _fit_offset_power(
     x, y, s = _prepare(x, y, sigma, len(free), model, x_name)
     nonpositive = x[x <= 0]
     if nonpositive.size:
-        raise InvalidValueError(x_name, nonpositive.tolist(), "must be positive")
-    if offset is not None and not np.isfinite(offset):
-        raise InvalidValueError("offset", offset, "must be finite")
+        raise ValueError(f"{x_name}={nonpositive.tolist()!r}: must be positive")
+    if offset is not None:
+        require_finite(offset, "offset")
     x_ref = float(np.exp(np.mean(np.log(x))))
     u = x / x_ref
     w = _weights(y, s)
@@ -699,18 +692,18 @@ def fit_herschel_bulkley(
     ------
     TooFewPointsError
         Fewer than p + 1 points.
-    NonFiniteDataError, InvalidSigmaError, ShapeMismatchError, InvalidValueError
-        NaN or inf data, bad sigma, mismatched shapes, non-positive rates.
-    FitDidNotConvergeError
-        The optimiser failed.
+    FitError
+        Non-positive or non-finite sigma, or an optimiser that failed.
+    ValueError
+        NaN or inf data, mismatched shapes, non-positive rates, a bad ``yield_fixed_err``.
     """
     if yield_fixed_err is not None and yield_fixed is None:
-        raise InvalidValueError("yield_fixed_err", yield_fixed_err, "needs yield_fixed")
+        raise ValueError(f"yield_fixed_err={yield_fixed_err!r}: needs yield_fixed")
     result = _fit_offset_power("herschel_bulkley", rate, y, sigma, yield_fixed, "rate")
     if yield_fixed_err is None or yield_fixed_err == 0:
         return result
     if not (np.isfinite(yield_fixed_err) and yield_fixed_err > 0):
-        raise InvalidValueError("yield_fixed_err", yield_fixed_err, "must be finite and >= 0")
+        raise ValueError(f"yield_fixed_err={yield_fixed_err!r}: must be finite and >= 0")
     assert yield_fixed is not None
     up, down = (_fit_offset_power("herschel_bulkley", rate, y, sigma,
                                   yield_fixed + sign * yield_fixed_err, "rate")

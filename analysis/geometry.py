@@ -12,25 +12,22 @@ from collections.abc import Sequence
 import freud
 import numpy as np
 
-from analysis.errors import InvalidValueError, ShapeMismatchError
-
 
 def box_matrix(box: Sequence[float]) -> np.ndarray:
     """The 3x3 matrix whose columns are the box vectors a, b, c.
 
     Raises
     ------
-    ShapeMismatchError
-        ``box`` does not have six entries.
-    InvalidValueError
-        A non-positive or non-finite length.
+    ValueError
+        ``box`` does not have six entries, or a length is non-positive or non-finite.
     """
     values = np.asarray(box, dtype=float)
     if values.shape != (6,):
-        raise ShapeMismatchError({"box": values.shape}, "box = (Lx, Ly, Lz, xy, xz, yz)")
+        shapes = {"box": values.shape}
+        raise ValueError(f"shapes {shapes} do not satisfy: box = (Lx, Ly, Lz, xy, xz, yz)")
     lx, ly, lz, xy, xz, yz = values
     if not (np.all(np.isfinite(values)) and min(lx, ly, lz) > 0):
-        raise InvalidValueError("box", tuple(values.tolist()), "finite, positive lengths")
+        raise ValueError(f"box={tuple(values.tolist())!r}: finite, positive lengths")
     return np.array([[lx, xy, xz], [0.0, ly, yz], [0.0, 0.0, lz]])
 
 

@@ -4,8 +4,7 @@ Formats
 -------
 - LAMMPS text time series written by ``fix ave/time ... file`` or ``fix print ... file``
   (:func:`read_lammps_columns`).
-- LAMMPS ``dump local`` (contacts, :func:`read_dump_local`, :func:`read_contacts`) and
-  ``dump custom`` snapshots of particles (:func:`read_dump`).
+- LAMMPS ``dump local`` (contacts, :func:`read_dump_local`, :func:`read_contacts`).
 - HDF5 time series of one run, one dataset per column with its unit (:func:`write_timeseries`,
   :func:`read_timeseries`).
 - LAMMPS data files of sphere packings (:func:`write_lammps_data`, :func:`read_lammps_data`)
@@ -32,7 +31,7 @@ import h5py
 import numpy as np
 import pandas as pd
 
-from analysis.errors import FileFormatError, MissingUnitsError
+from analysis.errors import FileFormatError
 
 PathLike = str | os.PathLike[str]
 
@@ -264,13 +263,17 @@ def write_timeseries(
 
     Raises
     ------
-    MissingUnitsError
+    ValueError
         A column has no unit.
+    FileFormatError
+        An attribute name is reserved (``json_attrs``, ``columns``).
     """
     known = {**DEFAULT_UNITS, **(units or {})}
     for column in frame.columns:
         if str(column) not in known:
-            raise MissingUnitsError(str(column))
+            raise ValueError(
+                f"no unit known for column {str(column)!r}; pass it in the 'units' mapping"
+            )
     reserved = {"json_attrs", "columns"}
     clash = reserved.intersection(attrs)
     if clash:
@@ -408,29 +411,6 @@ class DumpLocalSnapshot:
     frame: pd.DataFrame
 
 
-@dataclass(frozen=True)
-class DumpSnapshot:
-    """One snapshot of a LAMMPS ``dump custom`` of particles.
-
-    Attributes
-    ----------
-    timestep : int
-        The time step.
-    box : tuple of float
-        ``(Lx, Ly, Lz, xy, xz, yz)`` with LAMMPS tilt *lengths* (R units).
-    origin : tuple of float
-        ``(xlo, ylo, zlo)``.
-    frame : pandas.DataFrame
-        One row per atom, columns named as in ``ITEM: ATOMS`` (``id``, ``x``, ...), sorted by
-        ``id`` when present; ``id`` and ``type`` are int64, the rest float64.
-    """
-
-    timestep: int
-    box: tuple[float, float, float, float, float, float]
-    origin: tuple[float, float, float]
-    frame: pd.DataFrame
-
-
 def _dump_snapshots(path: Path, count_item: str, data_item: str) -> Iterator[dict[str, Any]]:
     """Yield the complete snapshots of a LAMMPS dump as dicts of raw parts.
 
@@ -456,10 +436,6 @@ def _dump_snapshots(path: Path, count_item: str, data_item: str) -> Iterator[dic
                 if line.startswith(f"ITEM: {count_item}"):
                     snap["count"] = int(lines[i + 1].split()[0])
                     i += 2
-                elif line.startswith("ITEM: BOX BOUNDS"):
-                    snap["box_flags"] = line.split()[3:]
-                    snap["bounds"] = [[float(v) for v in lines[i + k].split()] for k in (1, 2, 3)]
-                    i += 4
                 else:
                     i += 1
             columns = lines[i].split()[2:]
@@ -545,57 +521,6 @@ def read_contacts(path: PathLike, id_columns: tuple[int | str, int | str] = (0, 
     if not np.all(pairs == np.round(pairs)):
         raise FileFormatError(path, "atom id columns hold non-integer values")
     return pairs.astype(np.int64).reshape(-1, 2)
-
-
-def _box_from_bounds(
-    bounds: list[list[float]], flags: list[str]
-) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """LAMMPS dump box bounds -> ((Lx, Ly, Lz, xy, xz, yz), (xlo, ylo, zlo))."""
-    triclinic = len(flags) >= 3 and flags[:3] == ["xy", "xz", "yz"]
-    if triclinic:
-        (xlo_b, xhi_b, xy), (ylo_b, yhi_b, xz), (zlo, zhi, yz) = (b[:3] for b in bounds)
-        xlo = xlo_b - min(0.0, xy, xz, xy + xz)
-        xhi = xhi_b - max(0.0, xy, xz, xy + xz)
-        ylo = ylo_b - min(0.0, yz)
-        yhi = yhi_b - max(0.0, yz)
-    else:
-        (xlo, xhi), (ylo, yhi), (zlo, zhi) = (b[:2] for b in bounds)
-        xy = xz = yz = 0.0
-    return (xhi - xlo, yhi - ylo, zhi - zlo, xy, xz, yz), (xlo, ylo, zlo)
-
-
-def read_dump(path: PathLike) -> DumpSnapshot:
-    """The last complete snapshot of a LAMMPS ``dump custom`` (``ITEM: ATOMS id type x y z``).
-
-    The triclinic bounding box written by LAMMPS (``xlo_bound xhi_bound xy`` ...) is converted
-    back to the box ``(Lx, Ly, Lz, xy, xz, yz)`` and origin ``(xlo, ylo, zlo)``.
-
-    Raises
-    ------
-    FileFormatError
-        No complete snapshot or no box bounds.
-    """
-    path = Path(path)
-    last = None
-    for snap in _dump_snapshots(path, "NUMBER OF ATOMS", "ATOMS"):
-        last = snap
-    if last is None:
-        raise FileFormatError(path, "no complete 'dump custom' snapshot")
-    if "bounds" not in last:
-        raise FileFormatError(path, "snapshot has no ITEM: BOX BOUNDS")
-    box, origin = _box_from_bounds(last["bounds"], last["box_flags"])
-    frame = pd.DataFrame(last["data"], columns=last["columns"])
-    for col in ("id", "type", "mol"):
-        if col in frame.columns:
-            frame[col] = frame[col].round().astype(np.int64)
-    if "id" in frame.columns:
-        frame = frame.sort_values("id", kind="stable").reset_index(drop=True)
-    return DumpSnapshot(
-        timestep=last["timestep"],
-        box=tuple(float(v) for v in box),  # type: ignore[arg-type]
-        origin=tuple(float(v) for v in origin),  # type: ignore[arg-type]
-        frame=frame,
-    )
 
 
 # --------------------------------------------------------------------------------------------

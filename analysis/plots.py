@@ -30,6 +30,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from analysis import tables as tbl
+from analysis.figure_names import FIGURE_NAMES
 from analysis.fits import EXPERIMENTAL_MICROGEL, experimental_master_curve
 
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
@@ -771,7 +772,8 @@ def figS2_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
 # Dispatch for the workflow
 # --------------------------------------------------------------------------------------------
 
-#: Figure name -> (function, names of the tables it takes, in order).
+#: Figure name (:data:`analysis.figure_names.FIGURE_NAMES`) -> (function, names of the
+#: tables it takes, in order).
 FIGURES: Mapping[str, tuple[Any, tuple[str, ...]]] = {
     "fig2_modulus": (fig2_modulus, ("statics", "fits_statics")),
     "fig3_contacts": (fig3_contacts, ("statics", "fits_statics")),
@@ -782,6 +784,11 @@ FIGURES: Mapping[str, tuple[Any, tuple[str, ...]]] = {
     "fig7_alt_scaling": (fig7_alt_scaling, ("flow_mean", "fits_hb", "fits_master", "statics")),
     "figS2_yield_stress": (figS2_yield_stress, ("fits_hb", "fits_statics")),
 }
+
+
+if tuple(FIGURES) != FIGURE_NAMES:  # the workflow makes one job per name of FIGURE_NAMES
+    raise ImportError(f"analysis.plots.FIGURES {list(FIGURES)} must list FIGURE_NAMES "
+                      f"{list(FIGURE_NAMES)} (analysis/figure_names.py), in that order")
 
 
 #: Figure name -> tables it uses when given (passed by keyword), absent otherwise.

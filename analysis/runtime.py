@@ -24,8 +24,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import h5py
-
 #: Seconds of a job outside its LAMMPS loops: Python, LAMMPS and plugin start-up, set-up,
 #: output (default campaign: 0.72-1.28 s per shear run, median 0.91 s).
 START_SECONDS = 1.0
@@ -106,6 +104,8 @@ def packing_stability(modulus_file: str | Path, seed: int) -> float:
 def end_stability(timeseries: str | Path) -> float:
     """The stability bound (at the run's fphi) of the end state of a shear run, from its
     HDF5 attribute ``dt_stable_end``."""
+    import h5py  # here, not at the top: the Snakefile imports this module at every start
+
     with h5py.File(timeseries, "r") as handle:
         value = handle.attrs.get("dt_stable_end")
     if value is None or not value > 0:

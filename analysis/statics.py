@@ -32,13 +32,7 @@ from typing import NamedTuple
 import freud
 import numpy as np
 
-from analysis.errors import (
-    InvalidValueError,
-    NonFiniteDataError,
-    ShapeMismatchError,
-    TooFewPointsError,
-    UnknownParticleError,
-)
+from analysis.errors import TooFewPointsError, require_finite
 from analysis.geometry import freud_box, minimum_image
 
 #: Fewest contacts of a load-bearing particle in 3D (frictionless spheres: d + 1 = 4).
@@ -82,12 +76,13 @@ def _unique_pairs(pairs: np.ndarray) -> np.ndarray:
     if pairs.size == 0:
         return np.empty((0, 2), dtype=np.int64)
     if pairs.ndim != 2 or pairs.shape[1] != 2:
-        raise ShapeMismatchError({"pairs": pairs.shape}, "pairs of shape (M, 2)")
+        shapes = {"pairs": pairs.shape}
+        raise ValueError(f"shapes {shapes} do not satisfy: pairs of shape (M, 2)")
     pairs = pairs.astype(np.int64)
     self_pairs = pairs[:, 0] == pairs[:, 1]
     if np.any(self_pairs):
-        raise InvalidValueError("pairs", pairs[self_pairs][:5].tolist(), "a particle cannot "
-                                "touch itself")
+        raise ValueError(f"pairs={pairs[self_pairs][:5].tolist()!r}: a particle cannot touch "
+                         "itself")
     ordered = np.sort(pairs, axis=1)
     return np.unique(ordered, axis=0)
 
@@ -112,20 +107,19 @@ def contact_numbers(
 
     Raises
     ------
-    UnknownParticleError
-        A pair names an id not in ``ids``.
-    InvalidValueError
-        A self-contact, or an empty ``ids``.
+    ValueError
+        A pair names an id not in ``ids``, a self-contact, or an empty ``ids``.
     """
     ids = np.unique(np.asarray(ids, dtype=np.int64))
     if ids.size == 0:
-        raise InvalidValueError("ids", ids.tolist(), "at least one particle")
+        raise ValueError(f"ids={ids.tolist()!r}: at least one particle")
     unique = _unique_pairs(pairs)
     index = np.searchsorted(ids, unique)
     clipped = np.clip(index, 0, ids.size - 1)
     unknown = ids[clipped] != unique
     if np.any(unknown):
-        raise UnknownParticleError(np.unique(unique[unknown]))
+        unknown_ids = np.unique(unique[unknown])[:10].tolist()
+        raise ValueError(f"contacts reference unknown particle ids {unknown_ids}")
     n = ids.size
     m = unique.shape[0]
     alive = np.ones(n, dtype=bool)
@@ -173,14 +167,10 @@ def find_contacts(
     positions = np.asarray(positions, dtype=float)
     radii = np.asarray(radii, dtype=float)
     if positions.ndim != 2 or positions.shape[1] != 3 or radii.shape != (positions.shape[0],):
-        raise ShapeMismatchError(
-            {"positions": positions.shape, "radii": radii.shape},
-            "positions (N, 3) and radii (N,)",
-        )
-    for name, array in (("positions", positions), ("radii", radii)):
-        bad = np.flatnonzero(~np.isfinite(array.ravel()))
-        if bad.size:
-            raise NonFiniteDataError(name, bad)
+        shapes = {"positions": positions.shape, "radii": radii.shape}
+        raise ValueError(f"shapes {shapes} do not satisfy: positions (N, 3) and radii (N,)")
+    require_finite(positions, "positions")
+    require_finite(radii, "radii")
     fbox = freud_box(box)
     wrapped = fbox.wrap(positions.astype(np.float32))
     query = freud.locality.AABBQuery(fbox, wrapped)
@@ -286,28 +276,23 @@ def modulus_from_stretch(
 
     Raises
     ------
-    InvalidValueError
-        No delta = 0 reference, or a non-positive volume.
+    ValueError
+        No delta = 0 reference, a non-positive volume, or bad arrays (shapes, NaN or inf).
     TooFewPointsError
         No usable non-zero stretch.
-    ShapeMismatchError, NonFiniteDataError
-        Bad arrays.
     """
     delta = np.asarray(delta, dtype=float)
     energy = np.asarray(energy, dtype=float)
     if delta.ndim != 1 or delta.shape != energy.shape:
-        raise ShapeMismatchError(
-            {"delta": delta.shape, "energy": energy.shape}, "delta and energy of shape (k,)"
-        )
-    for name, array in (("delta", delta), ("energy", energy)):
-        bad = np.flatnonzero(~np.isfinite(array))
-        if bad.size:
-            raise NonFiniteDataError(name, bad)
+        shapes = {"delta": delta.shape, "energy": energy.shape}
+        raise ValueError(f"shapes {shapes} do not satisfy: delta and energy of shape (k,)")
+    require_finite(delta, "delta")
+    require_finite(energy, "energy")
     if not volume > 0:
-        raise InvalidValueError("volume", volume, "must be positive")
+        raise ValueError(f"volume={volume!r}: must be positive")
     zero = delta == 0.0
     if not np.any(zero):
-        raise InvalidValueError("delta", delta.tolist(), "must include the reference delta = 0")
+        raise ValueError(f"delta={delta.tolist()!r}: must include the reference delta = 0")
     u0 = float(energy[zero].mean())
     limit = np.inf if delta_max is None else float(delta_max)
     usable: list[int] = []
@@ -388,11 +373,11 @@ def combine_axes(moduli: Sequence[StretchModulus]) -> CombinedModulus:
 
     Raises
     ------
-    InvalidValueError
+    ValueError
         An empty sequence.
     """
     if len(moduli) == 0:
-        raise InvalidValueError("moduli", [], "at least one axis")
+        raise ValueError("moduli=[]: at least one axis")
     clean = [m.G for m in moduli if not m.plastic and np.isfinite(m.G)]
     values = np.asarray(clean if clean else [m.G for m in moduli], dtype=float)
     values = values[np.isfinite(values)]
@@ -445,19 +430,16 @@ def modulus_from_shear(
     ------
     TooFewPointsError
         Fewer than two distinct strains.
-    ShapeMismatchError, NonFiniteDataError
-        Bad arrays.
+    ValueError
+        Bad arrays (shapes, NaN or inf).
     """
     gamma = np.asarray(gamma, dtype=float)
     sigma_xy = np.asarray(sigma_xy, dtype=float)
     if gamma.ndim != 1 or gamma.shape != sigma_xy.shape:
-        raise ShapeMismatchError(
-            {"gamma": gamma.shape, "sigma_xy": sigma_xy.shape}, "gamma and sigma_xy of shape (k,)"
-        )
-    for name, array in (("gamma", gamma), ("sigma_xy", sigma_xy)):
-        bad = np.flatnonzero(~np.isfinite(array))
-        if bad.size:
-            raise NonFiniteDataError(name, bad)
+        shapes = {"gamma": gamma.shape, "sigma_xy": sigma_xy.shape}
+        raise ValueError(f"shapes {shapes} do not satisfy: gamma and sigma_xy of shape (k,)")
+    require_finite(gamma, "gamma")
+    require_finite(sigma_xy, "sigma_xy")
     keep = np.abs(gamma) <= (np.inf if gamma_max is None else gamma_max)
     g, s = gamma[keep], sigma_xy[keep]
     if np.unique(g).size < 2:

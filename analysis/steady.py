@@ -48,18 +48,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
-from scipy import fft as sp_fft
 
-from analysis.errors import (
-    InvalidValueError,
-    MissingColumnsError,
-    NonFiniteDataError,
-    ShapeMismatchError,
-    WindowTooShortError,
-)
+from analysis.errors import require_finite
+
+if TYPE_CHECKING:  # pandas is not imported at run time: the LAMMPS jobs start faster without it
+    import pandas as pd
 
 #: Default minimum number of samples in a steady window.
 MIN_SAMPLES = 16
@@ -102,11 +98,20 @@ class SteadyAverage:
 def _as_1d(name: str, values: object) -> np.ndarray:
     array = np.asarray(values, dtype=float)
     if array.ndim != 1:
-        raise ShapeMismatchError({name: array.shape}, f"{name} must be one-dimensional")
-    bad = np.flatnonzero(~np.isfinite(array))
-    if bad.size:
-        raise NonFiniteDataError(name, bad)
+        shapes = {name: array.shape}
+        raise ValueError(f"shapes {shapes} do not satisfy: {name} must be one-dimensional")
+    require_finite(array, name)
     return array
+
+
+def _series(strain: object, values: object) -> tuple[np.ndarray, np.ndarray]:
+    """``strain`` and ``values`` as one-dimensional, finite arrays of equal shape."""
+    strain = _as_1d("strain", strain)
+    values = _as_1d("values", values)
+    if strain.shape != values.shape:
+        shapes = {"strain": strain.shape, "values": values.shape}
+        raise ValueError(f"shapes {shapes} do not satisfy: strain and values of equal shape")
+    return strain, values
 
 
 def steady_window(strain: np.ndarray, strain_min: float) -> np.ndarray:
@@ -126,14 +131,11 @@ def steady_window(strain: np.ndarray, strain_min: float) -> np.ndarray:
 
     Raises
     ------
-    NonFiniteDataError
-        ``strain`` holds NaN or inf.
-    InvalidValueError
-        ``strain_min`` is not finite.
+    ValueError
+        ``strain`` holds NaN or inf, or ``strain_min`` is not finite.
     """
     strain = _as_1d("strain", strain)
-    if not np.isfinite(strain_min):
-        raise InvalidValueError("strain_min", strain_min, "must be finite")
+    require_finite(strain_min, "strain_min")
     return strain >= strain_min
 
 
@@ -155,11 +157,16 @@ def block_sem(values: np.ndarray, min_blocks: int = MIN_BLOCKS) -> tuple[float, 
         Samples per block at the level used.
     reliable : bool
         Whether the Lee-Needs-Towler criterion was met at that level.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 2 samples, or ``values`` not one-dimensional or holding NaN or inf.
     """
     data = _as_1d("values", values)
     n = data.size
     if n < 2:
-        raise WindowTooShortError(n, 2, float("nan"), float("nan"))
+        raise ValueError(f"len(values)={n!r}: need at least 2 samples")
     blocks = data.copy()
     levels: list[tuple[float, int]] = []  # (sem, block size)
     size = 1
@@ -210,23 +217,20 @@ def steady_average(
 
     Raises
     ------
-    WindowTooShortError
-        Fewer than ``min_samples`` (and at least 2) samples in the window.
-    ShapeMismatchError, NonFiniteDataError
-        Bad input arrays.
+    ValueError
+        Fewer than ``min_samples`` (and at least 2) samples in the window, or bad input
+        arrays (shapes, NaN or inf).
     """
-    strain = _as_1d("strain", strain)
-    values = _as_1d("values", values)
-    if strain.shape != values.shape:
-        raise ShapeMismatchError(
-            {"strain": strain.shape, "values": values.shape}, "strain and values of equal shape"
-        )
+    strain, values = _series(strain, values)
     mask = steady_window(strain, strain_min)
     n = int(mask.sum())
     required = max(int(min_samples), 2)
     if n < required:
         strain_max = float(strain.max()) if strain.size else float("nan")
-        raise WindowTooShortError(n, required, float(strain_min), strain_max)
+        raise ValueError(
+            f"steady window strain >= {float(strain_min)} holds {n} samples "
+            f"(need {required}); the series ends at strain {strain_max}"
+        )
     window = values[mask]
     sem, block_size, reliable = block_sem(window, min_blocks=min_blocks)
     return SteadyAverage(
@@ -279,15 +283,15 @@ def steady_stresses(
 
     Raises
     ------
-    MissingColumnsError
+    KeyError
         A needed column is absent.
-    WindowTooShortError
+    ValueError
         Too few samples in the window.
     """
     extra = dict(extra or {})
     missing = [c for c in (*STRESS_COLUMNS, *extra.values()) if c not in frame.columns]
     if missing:
-        raise MissingColumnsError(missing, "time series")
+        raise KeyError(f"time series lacks column(s) {missing}")
     strain = frame["strain"].to_numpy(dtype=float)
     series = {
         "sigma": frame["sigma_xy"].to_numpy(dtype=float),
@@ -338,9 +342,9 @@ def _inefficiency(data: np.ndarray) -> float:
     """Statistical inefficiency of a validated 1-d array with at least 2 samples."""
     n = data.size
     dx = data - data.mean()
-    nfft = sp_fft.next_fast_len(2 * n, real=True)
-    spectrum = sp_fft.rfft(dx, nfft)
-    acov = sp_fft.irfft(spectrum.real**2 + spectrum.imag**2, nfft)[:n]  # sum_i dx_i dx_{i+t}
+    nfft = 1 << (2 * n - 1).bit_length()  # zero-padded to >= 2n: no circular wrap-around
+    spectrum = np.fft.rfft(dx, nfft)
+    acov = np.fft.irfft(spectrum.real**2 + spectrum.imag**2, nfft)[:n]  # sum_i dx_i dx_{i+t}
     if acov[0] <= 0.0:  # constant series: no fluctuations, no correlation
         return 1.0
     lags = np.arange(1, n - 1)
@@ -383,14 +387,12 @@ def statistical_inefficiency(values: np.ndarray) -> float:
 
     Raises
     ------
-    InvalidValueError
-        Fewer than 2 samples.
-    ShapeMismatchError, NonFiniteDataError
-        ``values`` is not one-dimensional, or holds NaN or inf.
+    ValueError
+        Fewer than 2 samples, or ``values`` not one-dimensional or holding NaN or inf.
     """
     data = _as_1d("values", values)
     if data.size < 2:
-        raise InvalidValueError("len(values)", data.size, "need at least 2 samples")
+        raise ValueError(f"len(values)={data.size!r}: need at least 2 samples")
     return _inefficiency(data)
 
 
@@ -437,19 +439,18 @@ def detect_transient(
 
     Raises
     ------
-    InvalidValueError
-        Fewer than 2 samples, ``n_candidates`` < 2, or ``max_fraction`` not in (0, 1).
-    ShapeMismatchError, NonFiniteDataError
-        Bad ``values``.
+    ValueError
+        Fewer than 2 samples, ``n_candidates`` < 2, ``max_fraction`` not in (0, 1), or bad
+        ``values`` (not one-dimensional, NaN or inf).
     """
     data = _as_1d("values", values)
     n = data.size
     if n < 2:
-        raise InvalidValueError("len(values)", n, "need at least 2 samples")
+        raise ValueError(f"len(values)={n!r}: need at least 2 samples")
     if int(n_candidates) != n_candidates or n_candidates < 2:
-        raise InvalidValueError("n_candidates", n_candidates, "must be an integer >= 2")
+        raise ValueError(f"n_candidates={n_candidates!r}: must be an integer >= 2")
     if not 0.0 < max_fraction < 1.0:
-        raise InvalidValueError("max_fraction", max_fraction, "must lie in (0, 1)")
+        raise ValueError(f"max_fraction={max_fraction!r}: must lie in (0, 1)")
     t_last = min(int(np.floor(max_fraction * (n - 1))), n - 2)  # keep at least 2 samples
     if t_last <= 0:
         return 0
@@ -529,9 +530,8 @@ def _check_positive(name: str, value: float, allow_zero: bool = False) -> float:
     value = float(value)
     ok = np.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
     if not ok:
-        raise InvalidValueError(
-            name, value, "must be finite and " + (">= 0" if allow_zero else "> 0")
-        )
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name}={value!r}: must be finite and {bound}")
     return value
 
 
@@ -614,42 +614,33 @@ def steady_state(
 
     Raises
     ------
-    InvalidValueError
-        A bad argument (named in the message with its value), or ``strain`` not strictly
-        increasing.
-    ShapeMismatchError, NonFiniteDataError
-        Arrays not one-dimensional, of different shapes, or holding NaN or inf.
+    ValueError
+        A bad argument (named in the message with its value), ``strain`` not strictly
+        increasing, or arrays not one-dimensional, of different shapes, or holding NaN or inf.
     """
     precision = _check_positive("precision", precision)
     strain_steady_min = _check_positive("strain_steady_min", strain_steady_min, allow_zero=True)
     strain_max = _check_positive("strain_max", strain_max)
     if strain_steady_min > strain_max:
-        raise InvalidValueError(
-            "strain_steady_min", strain_steady_min, f"must not exceed strain_max={strain_max!r}"
+        raise ValueError(
+            f"strain_steady_min={strain_steady_min!r}: must not exceed strain_max={strain_max!r}"
         )
     if strain_window is not None:
         strain_window = _check_positive("strain_window", strain_window)
     strain_transient_min = _check_positive("strain_transient_min", strain_transient_min,
                                            allow_zero=True)
     if strain_transient_min + strain_steady_min > strain_max:
-        raise InvalidValueError(
-            "strain_transient_min", strain_transient_min,
-            f"plus strain_steady_min={strain_steady_min!r} must not exceed "
-            f"strain_max={strain_max!r}",
+        raise ValueError(
+            f"strain_transient_min={strain_transient_min!r}: plus "
+            f"strain_steady_min={strain_steady_min!r} must not exceed strain_max={strain_max!r}"
         )
-    strain = _as_1d("strain", strain)
-    values = _as_1d("values", values)
-    if strain.shape != values.shape:
-        raise ShapeMismatchError(
-            {"strain": strain.shape, "values": values.shape}, "strain and values of equal shape"
-        )
+    strain, values = _series(strain, values)
     steps = np.diff(strain)
     if np.any(steps <= 0.0):
         bad = int(np.flatnonzero(steps <= 0.0)[0])
-        raise InvalidValueError(
-            f"strain[{bad + 1}]",
-            float(strain[bad + 1]),
-            f"strain must be strictly increasing (strain[{bad}]={float(strain[bad])!r})",
+        raise ValueError(
+            f"strain[{bad + 1}]={float(strain[bad + 1])!r}: strain must be strictly increasing "
+            f"(strain[{bad}]={float(strain[bad])!r})"
         )
     n = strain.size
     at_max = n > 0 and strain[-1] >= strain_max * (1.0 - STRAIN_MAX_RTOL)
@@ -761,21 +752,19 @@ def stress_drops(sigma: np.ndarray, min_drop: float | None = None) -> StressDrop
 
     Raises
     ------
-    InvalidValueError
-        Fewer than 2 samples, ``min_drop`` negative or not finite, or ``min_drop`` None and no
-        positive increment to set it from.
-    ShapeMismatchError, NonFiniteDataError
-        Bad ``sigma``.
+    ValueError
+        Fewer than 2 samples, ``min_drop`` negative or not finite, ``min_drop`` None and no
+        positive increment to set it from, or bad ``sigma`` (not one-dimensional, NaN or inf).
     """
     data = _as_1d("sigma", sigma)
     if data.size < 2:
-        raise InvalidValueError("len(sigma)", data.size, "need at least 2 samples")
+        raise ValueError(f"len(sigma)={data.size!r}: need at least 2 samples")
     increments = np.diff(data)
     if min_drop is None:
         rises = increments[increments > 0.0]
         if rises.size == 0:
-            raise InvalidValueError(
-                "min_drop", None, "cannot default: sigma has no positive increment; pass it"
+            raise ValueError(
+                "min_drop=None: cannot default: sigma has no positive increment; pass it"
             )
         threshold = 0.1 * float(np.median(rises))
     else:

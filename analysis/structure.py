@@ -23,11 +23,11 @@ Layering order parameter
     displacements u about them. For a disordered configuration S(k) is of order S(k_peak)
     ~ 1-3 (exponentially distributed for a single wave vector), so psi ~ 3 / N.
 
-Default threshold
-    :data:`LAYERING_THRESHOLD` = 0.1: about 30 times the disordered baseline at N = 1000
-    (false-alarm probability below 1e-10 there, below 1e-4 at N = 300), and reached by layers
-    with rms displacements up to about 0.4 R at spacing 1.7 R. Use larger N or a larger
-    threshold for N < 300.
+Threshold
+    The config key ``ordering.threshold`` (the schema holds its default). 0.1 is about 30
+    times the disordered baseline at N = 1000 (false-alarm probability below 1e-10 there,
+    below 1e-4 at N = 300), and reached by layers with rms displacements up to about 0.4 R at
+    spacing 1.7 R; use larger N or a larger threshold for N < 300.
 
 A second, complementary measure is the averaged Steinhardt bond order q6 (Lechner & Dellago),
 from freud: 0.57 for FCC, about 0.1 for uncorrelated points; disordered dense packings lie in
@@ -41,22 +41,19 @@ from collections.abc import Sequence
 import freud
 import numpy as np
 
-from analysis.errors import InvalidValueError, NonFiniteDataError, ShapeMismatchError
+from analysis.errors import require_finite
 from analysis.geometry import box_matrix, freud_box
 
 #: Default window of layer spacings searched (R units).
 SPACING_RANGE: tuple[float, float] = (1.4, 2.1)
-#: Default threshold on :func:`layering_order` above which a configuration counts as layered.
-LAYERING_THRESHOLD = 0.1
 
 
 def _positions(positions: np.ndarray) -> np.ndarray:
     positions = np.asarray(positions, dtype=float)
     if positions.ndim != 2 or positions.shape[1] != 3 or positions.shape[0] == 0:
-        raise ShapeMismatchError({"positions": positions.shape}, "positions of shape (N, 3)")
-    bad = np.flatnonzero(~np.isfinite(positions.ravel()))
-    if bad.size:
-        raise NonFiniteDataError("positions", bad)
+        shapes = {"positions": positions.shape}
+        raise ValueError(f"shapes {shapes} do not satisfy: positions of shape (N, 3)")
+    require_finite(positions, "positions")
     return positions
 
 
@@ -87,7 +84,7 @@ def layer_structure_factor(
     positions = _positions(positions)
     d_min, d_max = (float(v) for v in spacing_range)
     if not 0 < d_min <= d_max:
-        raise InvalidValueError("spacing_range", spacing_range, "0 < d_min <= d_max")
+        raise ValueError(f"spacing_range={spacing_range!r}: 0 < d_min <= d_max")
     b2 = np.linalg.inv(box_matrix(box))[1]  # b2 . a = b2 . c = 0, b2 . b = 1
     period = 1.0 / np.linalg.norm(b2)  # distance between lattice planes spanned by a and c
     n_values = np.arange(int(np.ceil(period / d_max)), int(np.floor(period / d_min)) + 1)
@@ -123,16 +120,15 @@ def layering_order(
     return float(layer_structure_factor(positions, box, spacing_range)[1].max())
 
 
-def is_ordered(score: float, threshold: float = LAYERING_THRESHOLD) -> bool:
-    """Whether a layering score exceeds the threshold (default :data:`LAYERING_THRESHOLD`).
+def is_ordered(score: float, threshold: float) -> bool:
+    """Whether a layering score exceeds the threshold (config key ``ordering.threshold``).
 
     Raises
     ------
-    InvalidValueError
+    ValueError
         ``score`` is NaN.
     """
-    if not np.isfinite(score):
-        raise InvalidValueError("score", score, "must be finite")
+    require_finite(score, "score")
     return bool(score > threshold)
 
 
@@ -163,8 +159,8 @@ def steinhardt_q6(
     """
     positions = _positions(positions)
     if positions.shape[0] <= num_neighbors:
-        raise InvalidValueError(
-            "num_neighbors", num_neighbors, f"needs more than that many particles "
+        raise ValueError(
+            f"num_neighbors={num_neighbors!r}: needs more than that many particles "
             f"(got {positions.shape[0]})"
         )
     fbox = freud_box(box)

@@ -64,7 +64,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis.errors import FitError, InvalidValueError, MissingColumnsError, UnknownLawError
+from analysis.errors import FitError
 from analysis.fits import (
     FitResult,
     fit_contacts,
@@ -128,22 +128,22 @@ def law_exponent(law: str) -> float | None:
 
     Raises
     ------
-    UnknownLawError
+    ValueError
         Any other label.
     """
     if law == "piecewise":
         return None
     match = _LAW.match(str(law))
     if match is None:
-        raise UnknownLawError(str(law))
+        raise ValueError(f"unknown force law {str(law)!r}: expected 'power<n>' or 'piecewise'")
     return float(match.group(1))
 
 
 def require_columns(frame: pd.DataFrame, columns: Iterable[str], what: str = "table") -> None:
-    """Raise :class:`MissingColumnsError` unless ``frame`` has all ``columns``."""
+    """Raise :class:`KeyError` unless ``frame`` has all ``columns``."""
     missing = [c for c in columns if c not in frame.columns]
     if missing:
-        raise MissingColumnsError(missing, what)
+        raise KeyError(f"{what} lacks column(s) {missing}")
 
 
 def _quantity_values(frame: pd.DataFrame, quantity: str, suffix: str = "") -> np.ndarray:
@@ -327,9 +327,9 @@ def quasistatic_mean(qs: pd.DataFrame) -> pd.DataFrame:
 
     Raises
     ------
-    MissingColumnsError
+    KeyError
         A column the means need is missing.
-    InvalidValueError
+    ValueError
         The seeds of a (law, phi) have different N.
     """
     require_columns(qs, ("law", "phi", "N", "sigma_y", "sigma_y_err", "N1_y", "N1_y_err",
@@ -339,8 +339,8 @@ def quasistatic_mean(qs: pd.DataFrame) -> pd.DataFrame:
     for (law, phi), group in qs.groupby(["law", "phi"], sort=True):
         sizes = np.unique(group["N"].to_numpy())
         if sizes.size != 1:
-            raise InvalidValueError(f"N of law={law}, phi={phi}", sizes.tolist(),
-                                    "one system size per seed mean")
+            raise ValueError(f"N of law={law}, phi={phi}={sizes.tolist()!r}: one system size "
+                             "per seed mean")
         row: dict[str, Any] = {"law": law, "phi": phi, "N": int(sizes[0]),
                                "n_seeds": int(np.isfinite(group["sigma_y"].to_numpy(
                                    dtype=float)).sum())}
@@ -496,7 +496,7 @@ def _check_rate_G_max(rate_G_max: float | None, frame: pd.DataFrame, what: str) 
     if rate_G_max is None:
         return
     if not (np.isfinite(rate_G_max) and rate_G_max > 0):
-        raise InvalidValueError("rate_G_max", rate_G_max, "must be positive and finite, or None")
+        raise ValueError(f"rate_G_max={rate_G_max!r}: must be positive and finite, or None")
     require_columns(frame, ("rate_G",), what)
 
 
@@ -699,7 +699,7 @@ def master_data(
         yield_source, scaling, x, quantity, y, y_err, ordered.
     """
     if scaling not in SCALINGS:
-        raise InvalidValueError("scaling", scaling, f"one of {SCALINGS}")
+        raise ValueError(f"scaling={scaling!r}: one of {SCALINGS}")
     columns = [*CURVE_KEYS, "rate_Estar", "rate_G", "G", "sigma_y", "sigma_y_err", "gamma_y",
                "yield_source", "scaling", "x", "quantity", "y", "y_err", "ordered"]
     moduli = statics_mean(statics)[["law", "phi", "G"]].copy()

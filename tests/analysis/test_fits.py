@@ -3,18 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
 
-from analysis.errors import (
-    BelowCriticalError,
-    InvalidSigmaError,
-    InvalidValueError,
-    NonFiniteDataError,
-    ShapeMismatchError,
-    TooFewPointsError,
-)
+from analysis.errors import FitError, TooFewPointsError
 from analysis.fits import (
     EXPERIMENTAL_MICROGEL,
     FitResult,
@@ -117,9 +111,9 @@ def test_herschel_bulkley_held_yield_error_is_propagated(rng):
         assert_covers(held, {"k": 0.5, "m": 0.45})
         widths.append(np.diff(held.ci95, axis=1).ravel())
     assert np.all(widths[1] > widths[0]) and np.all(widths[2] > widths[1])
-    with pytest.raises(InvalidValueError):
+    with pytest.raises(ValueError, match=r"^yield_fixed_err=0\.001: needs yield_fixed$"):
         fit_herschel_bulkley(rate, y, sd, yield_fixed_err=0.001)
-    with pytest.raises(InvalidValueError):
+    with pytest.raises(ValueError, match=r"^yield_fixed_err=nan: must be finite and >= 0$"):
         fit_herschel_bulkley(rate, y, sd, yield_fixed=0.02, yield_fixed_err=np.nan)
 
 
@@ -234,35 +228,45 @@ def test_fit_result_is_frozen(rng):
 
 
 @pytest.mark.parametrize(
-    ("call", "error"),
+    ("call", "error", "message"),
     [
-        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1], [1.0, 2.0, 3.0]), TooFewPointsError),
-        (lambda: fit_herschel_bulkley([1e-3, 1e-2, np.nan, 1.0], [1, 2, 3, 4]),
-         NonFiniteDataError),
-        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1, 1.0], [1, 2, np.inf, 4]),
-         NonFiniteDataError),
-        (lambda: fit_herschel_bulkley([0.0, 1e-2, 1e-1, 1.0], [1, 2, 3, 4]), InvalidValueError),
+        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1], [1.0, 2.0, 3.0]), TooFewPointsError,
+         "herschel_bulkley: 3 points for 3 free parameters (need at least 4)"),
+        (lambda: fit_herschel_bulkley([1e-3, 1e-2, np.nan, 1.0], [1, 2, 3, 4]), ValueError,
+         "rate has 1 non-finite value(s) at indices [2]"),
+        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1, 1.0], [1, 2, np.inf, 4]), ValueError,
+         "y has 1 non-finite value(s) at indices [2]"),
+        (lambda: fit_herschel_bulkley([0.0, 1e-2, 1e-1, 1.0], [1, 2, 3, 4]), ValueError,
+         "rate=[0.0]: must be positive"),
         (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1, 1.0], [1, 2, 3, 4], [1, 0, 1, 1]),
-         InvalidSigmaError),
-        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1], [1, 2, 3, 4]), ShapeMismatchError),
-        (lambda: fit_master_curve([1e-3, 1e-2, 1e-1], [1, 2, 3], offset=1.0), None),
-        (lambda: fit_phi_power_law([0.7, 0.8, 0.9], [0.1, 0.2, 0.3]), TooFewPointsError),
+         FitError, "sigma must be positive and finite; bad entries [0.0] at [1]"),
+        (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1], [1, 2, 3, 4]), ValueError,
+         "shapes {'rate': (3,), 'y': (4,)} do not satisfy: rate and y of shape (n,)"),
+        (lambda: fit_master_curve([1e-3, 1e-2, 1e-1], [1, 2, 3], offset=1.0), None, ""),
+        (lambda: fit_master_curve([1e-3, 1e-2, 1e-1], [1, 2, 3], offset=np.nan), ValueError,
+         "offset=nan: must be finite"),
+        (lambda: fit_phi_power_law([0.7, 0.8, 0.9], [0.1, 0.2, 0.3]), TooFewPointsError,
+         "phi_power_law: 3 points for 3 free parameters (need at least 4)"),
         (lambda: fit_phi_power_law([0.7, 0.8, 0.9], [0.1, 0.2, 0.3], exponent=1.0,
-                                   phi_c=0.95), BelowCriticalError),
-        (lambda: fit_contacts([0.7, 0.75, 0.8, 0.85], [6.5, 7, 7.5, 8]), TooFewPointsError),
-        (lambda: fit_overlap([0.7, 0.8, 0.9], [0.1, np.nan, 0.2]), NonFiniteDataError),
-        (lambda: fit_overlap([0.7, 0.8, 0.9], [0.1, 0.15, 0.2], phi_c=0.8), BelowCriticalError),
+                                   phi_c=0.95), FitError,
+         "volume fractions [0.7, 0.8, 0.9] are not above phi_c = 0.95"),
+        (lambda: fit_contacts([0.7, 0.75, 0.8, 0.85], [6.5, 7, 7.5, 8]), TooFewPointsError,
+         "contacts: 4 points for 4 free parameters (need at least 5)"),
+        (lambda: fit_overlap([0.7, 0.8, 0.9], [0.1, np.nan, 0.2]), ValueError,
+         "y has 1 non-finite value(s) at indices [1]"),
+        (lambda: fit_overlap([0.7, 0.8, 0.9], [0.1, 0.15, 0.2], phi_c=0.8), FitError,
+         "volume fractions [0.7, 0.8] are not above phi_c = 0.8"),
     ],
 )
-def test_failures_raise_specific_errors(call, error):
+def test_failures_raise_specific_errors(call, error, message):
     if error is None:
         assert call().n_points == 3  # two free parameters, three points: enough
         return
-    with pytest.raises(error):
+    with pytest.raises(error, match=f"^{re.escape(message)}$"):
         call()
 
 
 def test_below_critical_error_carries_values():
-    with pytest.raises(BelowCriticalError) as info:
+    with pytest.raises(FitError, match=re.escape("volume fractions [0.7, 0.8] are not above "
+                                                 "phi_c = 0.85")):
         fit_overlap([0.7, 0.8, 0.9], [0.1, 0.15, 0.2], phi_c=0.85)
-    assert info.value.phi_c == 0.85 and info.value.phi == (0.7, 0.8)

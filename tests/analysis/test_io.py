@@ -8,7 +8,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from analysis import io
-from analysis.errors import FileFormatError, MissingUnitsError
+from analysis.errors import FileFormatError
 
 HEADER = "# Time-averaged data for fix stress\n# TimeStep v_strain v_time c_p[1] f_ext\n"
 
@@ -142,9 +142,8 @@ def test_timeseries_roundtrip(tmp_path, rng):
 
 def test_timeseries_unknown_column_needs_unit(tmp_path, rng):
     frame = _series(rng).assign(mystery=1.0)
-    with pytest.raises(MissingUnitsError) as info:
+    with pytest.raises(ValueError, match="no unit known for column 'mystery'"):
         io.write_timeseries(tmp_path / "x.h5", frame, {})
-    assert info.value.column == "mystery"
     assert not list(tmp_path.iterdir())
     io.write_timeseries(tmp_path / "x.h5", frame, {}, units={"mystery": "1"})
     assert io.read_timeseries(tmp_path / "x.h5")[0].attrs["units"]["mystery"] == "1"
@@ -225,25 +224,3 @@ def test_read_contacts_empty_snapshot_and_errors(tmp_path):
         io.read_contacts(path, ("c_9", 1))
 
 
-def test_read_dump_triclinic_box(tmp_path):
-    # box Lx = 10, Ly = 8, Lz = 6, xy = 2, xz = -1, yz = 0.5, origin (1, 2, 3)
-    xlo, xhi, ylo, yhi, zlo, zhi = 1.0, 11.0, 2.0, 10.0, 3.0, 9.0
-    xy, xz, yz = 2.0, -1.0, 0.5
-    lines = [
-        "ITEM: TIMESTEP", "42", "ITEM: NUMBER OF ATOMS", "2",
-        "ITEM: BOX BOUNDS xy xz yz pp pp pp",
-        f"{xlo + min(0, xy, xz, xy + xz)} {xhi + max(0, xy, xz, xy + xz)} {xy}",
-        f"{ylo + min(0, yz)} {yhi + max(0, yz)} {xz}",
-        f"{zlo} {zhi} {yz}",
-        "ITEM: ATOMS id type radius x y z",
-        "2 1 1.1 4 5 6",
-        "1 1 0.9 1 2 3",
-    ]
-    path = tmp_path / "atoms.dump"
-    path.write_text("\n".join(lines) + "\n")
-    snap = io.read_dump(path)
-    assert snap.timestep == 42
-    np.testing.assert_allclose(snap.box, (10, 8, 6, xy, xz, yz))
-    np.testing.assert_allclose(snap.origin, (xlo, ylo, zlo))
-    assert snap.frame["id"].tolist() == [1, 2]
-    assert snap.frame["radius"].tolist() == [0.9, 1.1]

@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import itertools
+import re
 
 import numpy as np
 import pytest
 
-from analysis.errors import (
-    InvalidValueError,
-    ShapeMismatchError,
-    TooFewPointsError,
-    UnknownParticleError,
-)
+from analysis.errors import TooFewPointsError
 from analysis.geometry import minimum_image
 from analysis.statics import (
     StretchModulus,
@@ -56,15 +52,15 @@ def test_all_rattlers_gives_nan():
 
 
 @pytest.mark.parametrize(
-    ("pairs", "error"),
+    ("pairs", "message"),
     [
-        (np.array([[1, 99]]), UnknownParticleError),
-        (np.array([[2, 2]]), InvalidValueError),
-        (np.array([1, 2, 3]), ShapeMismatchError),
+        (np.array([[1, 99]]), "contacts reference unknown particle ids [99]"),
+        (np.array([[2, 2]]), "pairs=[[2, 2]]: a particle cannot touch itself"),
+        (np.array([1, 2, 3]), "shapes {'pairs': (3,)} do not satisfy: pairs of shape (M, 2)"),
     ],
 )
-def test_contact_numbers_bad_input(pairs, error):
-    with pytest.raises(error):
+def test_contact_numbers_bad_input(pairs, message):
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
         contact_numbers(pairs, np.array([1, 2, 3]))
 
 
@@ -148,15 +144,18 @@ def test_stretch_with_noise_and_both_signs(rng):
 
 
 @pytest.mark.parametrize(
-    ("delta", "energy", "error"),
+    ("delta", "energy", "error", "message"),
     [
-        (np.array([1e-3, 2e-3]), np.array([1.0, 2.0]), InvalidValueError),  # no delta = 0
-        (np.array([0.0, 1e-3]), np.array([1.0, 0.5]), TooFewPointsError),  # drops at once
-        (np.array([0.0, 1e-3]), np.array([1.0]), ShapeMismatchError),
+        (np.array([1e-3, 2e-3]), np.array([1.0, 2.0]), ValueError,  # no delta = 0
+         "delta=[0.001, 0.002]: must include the reference delta = 0"),
+        (np.array([0.0, 1e-3]), np.array([1.0, 0.5]), TooFewPointsError,  # drops at once
+         "modulus_from_stretch: 0 points for 1 free parameters (need at least 2)"),
+        (np.array([0.0, 1e-3]), np.array([1.0]), ValueError,
+         "shapes {'delta': (2,), 'energy': (1,)} do not satisfy: delta and energy of shape (k,)"),
     ],
 )
-def test_stretch_bad_input(delta, energy, error):
-    with pytest.raises(error):
+def test_stretch_bad_input(delta, energy, error, message):
+    with pytest.raises(error, match=f"^{re.escape(message)}$"):
         modulus_from_stretch(delta, energy, 100.0)
 
 
@@ -184,7 +183,7 @@ def test_combine_axes(axes, G, spread, n_plastic):
 
 
 def test_combine_axes_empty():
-    with pytest.raises(InvalidValueError):
+    with pytest.raises(ValueError, match=r"^moduli=\[\]: at least one axis$"):
         combine_axes([])
 
 

@@ -6,7 +6,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.errors import MissingColumnsError, NonFiniteDataError, WindowTooShortError
 from analysis.steady import block_sem, steady_average, steady_stresses, steady_window
 
 
@@ -59,19 +58,17 @@ def test_steady_average_uses_window_only(rng):
 
 def test_short_window_raises_with_values():
     strain = np.linspace(0, 10, 11)
-    with pytest.raises(WindowTooShortError) as info:
+    with pytest.raises(ValueError, match=r"^steady window strain >= 8\.0 holds 3 samples "
+                       r"\(need 5\); the series ends at strain 10\.0$"):
         steady_average(strain, strain, 8.0, min_samples=5)
-    assert (info.value.n_samples, info.value.n_required) == (3, 5)
-    assert info.value.strain_max == 10.0
 
 
 def test_nan_raises():
     strain = np.linspace(0, 10, 40)
     values = np.ones(40)
     values[3] = np.nan
-    with pytest.raises(NonFiniteDataError) as info:
+    with pytest.raises(ValueError, match=r"^values has 1 non-finite value\(s\) at indices \[3\]$"):
         steady_average(strain, values, 0.0)
-    assert info.value.indices == (3,)
 
 
 def test_steady_stresses(rng):
@@ -94,5 +91,5 @@ def test_steady_stresses(rng):
     assert out["Z"] == pytest.approx(7.0, abs=0.03)
     assert out["strain_total"] == 50.0
     assert out["N1_sem"] > 0 and out["N1_std"] == pytest.approx(0.01 * np.sqrt(2), rel=0.1)
-    with pytest.raises(MissingColumnsError):
+    with pytest.raises(KeyError, match=r"time series lacks column\(s\) \['sigma_zz'\]"):
         steady_stresses(frame.drop(columns="sigma_zz"), 10.0)

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from scipy.signal import lfilter
 from scipy.stats import trim_mean
 
 from analysis import steady
-from analysis.errors import InvalidValueError, ShapeMismatchError
 from analysis.steady import (
     DRIFT_Z_MAX,
     MIN_STOP_SAMPLES,
@@ -324,15 +325,15 @@ def test_stress_drops_threshold():
 )
 def test_bad_rule_arguments(change, name):
     strain = np.linspace(0.0, 10.0, 100)
-    with pytest.raises(ValueError, match=name) as info:
+    value = next(iter(change.values()))
+    with pytest.raises(ValueError, match=f"^{re.escape(f'{name}={value!r}:')}"):
         steady_state(strain, np.ones(100), **{**RULE, **change})
-    assert isinstance(info.value, InvalidValueError) and info.value.name == name
-    assert info.value.value == next(iter(change.values())) or np.isnan(info.value.value)
 
 
 def test_bad_arrays():
     strain = np.linspace(0.0, 10.0, 100)
-    with pytest.raises(ShapeMismatchError):
+    with pytest.raises(ValueError, match=re.escape("shapes {'strain': (100,), 'values': (99,)} "
+                                                   "do not satisfy")):
         steady_state(strain, np.ones(99), **RULE)
     backwards = strain.copy()
     backwards[50] = backwards[49]
@@ -353,9 +354,8 @@ def test_bad_arrays():
     ],
 )
 def test_bad_arguments_name_themselves(call, name):
-    with pytest.raises(InvalidValueError) as info:
+    with pytest.raises(ValueError, match=f"^{re.escape(name)}="):
         call()
-    assert info.value.name == name and name in str(info.value)
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -394,6 +394,7 @@ def test_window_starts_no_earlier_than_strain_transient_min():
 
 
 def test_strain_transient_min_must_leave_room_for_the_window():
-    with pytest.raises(InvalidValueError, match="strain_transient_min"):
+    with pytest.raises(ValueError, match=r"^strain_transient_min=1\.5: plus "
+                       r"strain_steady_min=1\.0 must not exceed strain_max=2\.0$"):
         steady_state(np.arange(20.0), np.ones(20), precision=0.1, strain_steady_min=1.0,
                      strain_max=2.0, strain_transient_min=1.5)

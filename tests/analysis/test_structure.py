@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
-from analysis.errors import InvalidValueError, ShapeMismatchError
 from analysis.structure import (
-    LAYERING_THRESHOLD,
     is_ordered,
     layer_structure_factor,
     layering_order,
@@ -15,6 +15,7 @@ from analysis.structure import (
 )
 
 N = 1000
+THRESHOLD = 0.1  # the paper-scale campaign's ordering.threshold is 0.05, the default's 0.15
 
 
 def box_for(phi: float, tilt: float = 0.0) -> tuple[float, ...]:
@@ -44,8 +45,8 @@ def layered_positions(rng, box, n_layers, jitter):
 def test_random_is_not_ordered(rng, phi, tilt):
     box = box_for(phi, tilt)
     score = layering_order(random_positions(rng, box), box)
-    assert score < LAYERING_THRESHOLD / 10
-    assert not is_ordered(score)
+    assert score < THRESHOLD / 10
+    assert not is_ordered(score, THRESHOLD)
 
 
 @pytest.mark.parametrize("phi", [0.7, 0.8, 0.9])
@@ -58,7 +59,7 @@ def test_layered_is_ordered(rng, phi, tilt, jitter):
     score = layering_order(pos, box)
     expected = np.exp(-((2 * np.pi * n_layers / box[1]) * jitter) ** 2)
     assert score == pytest.approx(expected, abs=0.05)
-    assert is_ordered(score)
+    assert is_ordered(score, THRESHOLD)
 
 
 def test_score_independent_of_periodic_images(rng):
@@ -85,14 +86,19 @@ def test_steinhardt_separates_fcc_from_random(rng):
 
 
 @pytest.mark.parametrize(
-    ("call", "error"),
+    ("call", "message"),
     [
-        (lambda: layering_order(np.zeros((3, 2)), box_for(0.8)), ShapeMismatchError),
-        (lambda: layering_order(np.zeros((3, 3)), (1.0, 1.0)), ShapeMismatchError),
-        (lambda: layering_order(np.zeros((3, 3)), box_for(0.8), (2.0, 1.0)), InvalidValueError),
-        (lambda: is_ordered(float("nan")), InvalidValueError),
+        (lambda: layering_order(np.zeros((3, 2)), box_for(0.8)),
+         "shapes {'positions': (3, 2)} do not satisfy: positions of shape (N, 3)"),
+        (lambda: layering_order(np.zeros((3, 3)), (1.0, 1.0)),
+         "shapes {'box': (2,)} do not satisfy: box = (Lx, Ly, Lz, xy, xz, yz)"),
+        (lambda: layering_order(np.zeros((3, 3)), box_for(0.8), (2.0, 1.0)),
+         "spacing_range=(2.0, 1.0): 0 < d_min <= d_max"),
+        (lambda: layering_order(np.array([[0.0, np.nan, 0.0], [np.inf, 0.0, 0.0]]), box_for(0.8)),
+         "positions has 2 non-finite value(s) at indices [1, 3]"),
+        (lambda: is_ordered(float("nan"), THRESHOLD), "score=nan: must be finite"),
     ],
 )
-def test_bad_input(call, error):
-    with pytest.raises(error):
+def test_bad_input(call, message):
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
         call()

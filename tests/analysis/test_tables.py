@@ -20,7 +20,6 @@ from synthetic_campaign import (
 )
 
 from analysis import tables
-from analysis.errors import InvalidValueError, MissingColumnsError, UnknownLawError
 
 
 def row(frame: pd.DataFrame, **where) -> pd.Series:
@@ -44,16 +43,15 @@ def test_law_exponent(law, n):
 
 @pytest.mark.parametrize("law", ["hertz", "power", "power-1"])
 def test_unknown_law(law):
-    with pytest.raises(UnknownLawError) as info:
+    with pytest.raises(ValueError, match=f"^unknown force law '{law}': expected 'power<n>' or "
+                       "'piecewise'$"):
         tables.law_exponent(law)
-    assert info.value.law == law
 
 
 def test_require_columns(flow):
     tables.require_columns(flow, tables.FLOW_COLUMNS, "flow")
-    with pytest.raises(MissingColumnsError) as info:
+    with pytest.raises(KeyError, match=r"flow lacks column\(s\) \['ordered', 'N2_sem'\]"):
         tables.flow_mean(flow.drop(columns=["N2_sem", "ordered"]))
-    assert set(info.value.missing) == {"N2_sem", "ordered"}
 
 
 def test_flow_mean(flow):
@@ -152,9 +150,8 @@ def test_master_data(statics, flow):
     assert r["gamma_y"] == pytest.approx(GAMMA_Y, rel=0.1)
     assert set(data["quantity"]) == {"sigma", "N1", "-N2"}
     assert (data[data["quantity"] == "-N2"]["y"] > 0).all()
-    with pytest.raises(InvalidValueError) as info:
+    with pytest.raises(ValueError, match=r"^scaling='bogus': one of \("):
         tables.master_data(mean, tables.fits_hb(mean), statics, "bogus")
-    assert info.value.value == "bogus"
 
 
 def test_empty_master_when_no_yield(statics, flow):
@@ -224,12 +221,12 @@ def test_quasistatic_mean_error_formula():
 
 def test_quasistatic_mean_checks_columns_and_sizes():
     frame = pd.DataFrame(_qs_rows("power3", 0.8, [1.0, 1.1], [0.01, 0.01]))
-    with pytest.raises(MissingColumnsError):
+    with pytest.raises(KeyError, match=r"quasistatic lacks column\(s\) \['N2_y_err'\]"):
         tables.quasistatic_mean(frame.drop(columns="N2_y_err"))
     frame.loc[1, "N"] = 2000
-    with pytest.raises(InvalidValueError) as info:
+    with pytest.raises(ValueError, match=r"^N of law=power3, phi=0\.8=\[1000, 2000\]: one system "
+                       r"size per seed mean$"):
         tables.quasistatic_mean(frame)
-    assert info.value.value == [1000, 2000]
 
 
 def test_held_interval_is_normal():
@@ -302,7 +299,8 @@ def test_fits_hb_rate_G_max(flow, qs_mean):
         assert r.n_points == (~fast & ~curve["ordered"]).sum()
     assert fits["n_rate_cut"].sum() > 0
     assert (tables.fits_hb(mean)["n_rate_cut"] == 0).all()
-    with pytest.raises(InvalidValueError):
+    with pytest.raises(ValueError,
+                       match=r"^rate_G_max=-1\.0: must be positive and finite, or None$"):
         tables.fits_hb(mean, rate_G_max=-1.0)
 
 

@@ -13,6 +13,7 @@ import pytest
 from snakemake_runner import TINY, load_config, snakemake, start_snakemake
 
 from analysis import runtime
+from analysis.figure_names import FIGURE_NAMES
 from analysis.io import read_timeseries
 
 pytestmark = [pytest.mark.workflow, pytest.mark.slow]
@@ -20,15 +21,6 @@ pytestmark = [pytest.mark.workflow, pytest.mark.slow]
 TABLES = [
     "statics", "quasistatic", "quasistatic_mean", "flow", "flow_mean", "fits_statics",
     "fits_hb", "fits_master",
-]
-FIGURES = [
-    "fig2_modulus",
-    "fig3_contacts",
-    "fig4_nearfield",
-    "fig5_flow_curves",
-    "fig6_master_curves",
-    "fig7_alt_scaling",
-    "figS2_yield_stress",
 ]
 
 
@@ -79,7 +71,7 @@ def test_every_table_and_figure_is_made(campaign: Path):
     assert {"law", "scaling", "quantity", "yield", "k", "m", "k_lo", "k_hi",
             "yield_source"} <= set(master)
     assert set(master["law"]) == set(config["laws"])
-    for name in FIGURES:
+    for name in FIGURE_NAMES:
         for ext in ("png", "pdf"):
             assert (results / "figures" / f"{name}.{ext}").stat().st_size > 1000
 
@@ -112,7 +104,11 @@ def _planned_rules(campaign: Path, configfile: Path) -> dict[str, int]:
     # a key only the aggregation of the flow runs reads: it, and what follows it
     (lambda text: re.sub(r"threshold: \S+", "threshold: 0.6", text),
      {"aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
-], ids=["comment", "time-limit", "fits-key", "ordering-key"])
+    # one more rate, below the others: its runs (12 series x seeds), then the tables on
+    (lambda text: text.replace("rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4]",
+                               "rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]"),
+     {"shear": 12, "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
+], ids=["comment", "time-limit", "fits-key", "ordering-key", "new-rate"])
 def test_a_config_edit_reruns_only_the_stages_that_read_it(campaign: Path, tmp_path: Path,
                                                            edit, expected):
     text = TINY.read_text()
@@ -218,11 +214,28 @@ def test_runtime_estimates_take_the_time_step_of_each_run(campaign: Path):
         assert attrs["stop_rule"]["chunk_strain"] == config["shear"]["strain_restart"]
 
 
+def test_every_script_writes_its_log(campaign: Path):
+    """Each job of a Python script opens its rule's log with the rule and its wildcards
+    (analysis.logs.configure_logging), and what the script reports follows."""
+    config = load_config(TINY)
+    opened: dict[str, int] = {}
+    for log in (campaign / "logs" / "tiny").rglob("*.log"):
+        match = re.search(r"INFO (\w+): rule \1\b", log.read_text())
+        if match:
+            opened[match.group(1)] = opened.get(match.group(1), 0) + 1
+    points = len(config["laws"]) * len(config["phi"])
+    assert opened == {
+        "packing": len(config["seeds"]), "modulus": points, "aggregate_statics": 1,
+        "aggregate_quasistatic": 1, "aggregate_flow": 1, "fit_statics": 1, "fit_flow": 1,
+        "figure": len(FIGURE_NAMES),
+    }
+
+
 def test_report_has_every_figure_with_its_caption(campaign: Path):
     report = campaign / "report.html"
     result = snakemake("--configfile", str(TINY), "--report", str(report), cwd=campaign)
     assert result.returncode == 0, result.stderr[-3000:]
     html = report.read_text(errors="replace")
-    for name in FIGURES:
+    for name in FIGURE_NAMES:
         assert f"{name}.png" in html, name
     assert "Herschel-Bulkley" in html and "master" in html

@@ -6,6 +6,7 @@ from itertools import product
 from pathlib import Path
 
 from analysis import runtime
+from analysis.figure_names import FIGURE_NAMES
 
 
 def fmt(x):
@@ -28,7 +29,7 @@ def check_config(cfg):
                 f"config key 'nearfield.{key}' has phi {extra} not in 'phi' {sorted(phis)}"
             )
     sh = cfg["shear"]
-    unknown = sorted(set(sh.get("law_rates", {})) - set(cfg["laws"]))
+    unknown = sorted(set(sh["law_rates"]) - set(cfg["laws"]))
     if unknown:
         raise ValueError(
             f"config key 'shear.law_rates' names laws {unknown} not in 'laws' {cfg['laws']}"
@@ -78,7 +79,7 @@ LAWS = list(config["laws"])
 
 def rates_for(law):
     """The rates of a law, highest first (with chain_rates each starts from the previous one)."""
-    rates = SHEAR.get("law_rates", {}).get(law, SHEAR["rates"])
+    rates = SHEAR["law_rates"].get(law, SHEAR["rates"])
     return [fmt(r) for r in sorted(rates, reverse=True)]
 
 
@@ -116,8 +117,9 @@ def describe(kind, *names):
 
 
 def mpi_command(wildcards, resources):
-    """The MPI launcher of a job and its rank count, from the profile ('' for one process)."""
-    return f"{resources.mpi} -n {resources.tasks}" if resources.mpi else ""
+    """The MPI launcher of a job and its rank count, from the profile; '' for one rank (a
+    singleton MPI process: mpirun would add 0.15 s to every job)."""
+    return f"{resources.mpi} -n {resources.tasks}" if resources.mpi and resources.tasks > 1 else ""
 
 
 # on a cluster these run on the submitting host: they are short, and an aggregation
@@ -153,11 +155,6 @@ def nearfield_args(nearfield):
     if nearfield == "ehd":
         return "ehd yes"
     return f"mu {nearfield.removeprefix('mu')}"
-
-
-def law_phis(law):
-    """The phi of every packing a law needs."""
-    return PHIS
 
 
 def flow_grid():
@@ -207,15 +204,6 @@ RUN_DIR = res(
 TABLES = res("tables")
 FIGURES = res("figures")
 
-FIGURE_NAMES = [
-    "fig2_modulus",
-    "fig3_contacts",
-    "fig4_nearfield",
-    "fig5_flow_curves",
-    "fig6_master_curves",
-    "fig7_alt_scaling",
-    "figS2_yield_stress",
-]
 
 
 def statics_points():
@@ -250,7 +238,7 @@ def shear_start(wildcards):
     """The start configuration: the quiescent packing, or the end of the next higher rate."""
     rates = rates_for(wildcards.law)
     i = rates.index(wildcards.rate)
-    if SHEAR.get("chain_rates", True) and i > 0:
+    if SHEAR["chain_rates"] and i > 0:
         previous = RUN_DIR.format(**{**dict(wildcards), "rate": rates[i - 1]})
         return f"{previous}/final.data"
     return PACKING.format(law=wildcards.law, seed=wildcards.seed, phi=wildcards.phi)
@@ -348,10 +336,19 @@ def shear_mem_mb(wildcards, attempt):
     return (1000 + config["n_particles"] // 20) * attempt
 
 
+# keys that say which runs exist, not how one runs: no run records them, so that adding a
+# rate (or a near-field series) adds runs and reruns none
+GRID_KEYS = {"shear": ("rates", "law_rates")}
+
+
 def provenance(*sections):
-    """The config keys a job used, recorded in its HDF5 file."""
+    """The config keys a job used, recorded in its HDF5 file (and so part of its params)."""
     keys = ("campaign", "n_particles", "polydispersity", "radius_distribution", "packing")
-    return {key: config[key] for key in (*keys, *sections)}
+    recorded = {key: config[key] for key in keys}
+    for section in sections:
+        grid = GRID_KEYS.get(section, ())
+        recorded[section] = {k: v for k, v in config[section].items() if k not in grid}
+    return recorded
 
 
 def all_moduli():
@@ -433,7 +430,7 @@ def shear_params(wildcards, input):
         "seed": int(wildcards.seed),
         "n_particles": config["n_particles"],
         "rate_Estar": float(rate),
-        "config": provenance("shear", "nearfield"),
+        "config": provenance("shear"),
     }
     return job_args(
         "shear", "--input", f"{INPUTS}/in.shear", "--outdir", run_dir,

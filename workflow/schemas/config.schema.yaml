@@ -204,6 +204,7 @@ properties:
           Rates per law (same units), replacing 'rates' for the laws listed: the soft
           laws need far lower eta_s*gdot/E* to reach their yield plateau.
         type: object
+        default: {}
         additionalProperties: false
         patternProperties:
           "^(power1\\.5|power3|power5|piecewise)$":

@@ -9,7 +9,10 @@ from pathlib import Path
 
 from analysis import plots
 from analysis.io import read_table, save_figure
+from analysis.logs import configure_logging
 
+log = configure_logging(snakemake)
 tables = {name: read_table(path) for name, path in snakemake.input.items()}
 figure = plots.make_figure(snakemake.wildcards.figure, tables)
-save_figure(figure, Path(snakemake.output.png).with_suffix(""))
+png, pdf = save_figure(figure, Path(snakemake.output.png).with_suffix(""))
+log.info("wrote %s and %s", png, pdf)

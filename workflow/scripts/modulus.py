@@ -1,11 +1,10 @@
 """Snakemake adapter: statics of every seed of one (law, phi) -> modulus.json."""
 
-import logging
-
 from analysis.campaign import modulus_summary, statics_record
 from analysis.io import read_contacts, read_statics_protocol, write_json
+from analysis.logs import configure_logging
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO)
+log = configure_logging(snakemake)
 records = []
 for seed, protocol, contacts in zip(
     snakemake.params.seeds, snakemake.input.protocols, snakemake.input.contacts, strict=True
@@ -23,5 +22,5 @@ for seed, protocol, contacts in zip(
             **record,
         }
     )
-    logging.info("seed %s: %s", seed, record)
+    log.info("seed %s: %s", seed, record)
 write_json(snakemake.output.modulus, {**modulus_summary(records), "seeds": records})

@@ -1,11 +1,10 @@
 """Snakemake adapter: hard-sphere close packing of one seed -> LAMMPS data file."""
 
-import logging
-
 from analysis.io import write_lammps_data
+from analysis.logs import configure_logging
 from analysis.packing import jammed_packing
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO)
+log = configure_logging(snakemake)
 p = snakemake.params
 packing = jammed_packing(
     n=p.n_particles,
@@ -14,7 +13,7 @@ packing = jammed_packing(
     seed=p.seed,
     growth_rate=p.growth_rate,
 )
-logging.info(
+log.info(
     "seed %d: phi = %.6f (%s), box %.6f", p.seed, packing.phi, packing.status, packing.box_length
 )
 write_lammps_data(
