@@ -1,0 +1,336 @@
+/* ----------------------------------------------------------------------
+   SPG plugin for LAMMPS. GPL-2.0-or-later.
+
+   pair_style spg: the stiffness of the contacts, which bounds the stable
+   time step of fix spg/overdamped (its f_ID and the checks of in.shear):
+   the Gershgorin bound, the product with the elastic Hessian and the
+   Lanczos estimate of its largest eigenvalue, with the communication of
+   ghost values they need (the force loop itself needs none).
+------------------------------------------------------------------------- */
+
+#include "pair_spg.h"
+
+#include "spg_kernel.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "neigh_list.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+using namespace LAMMPS_NS;
+
+/* ----------------------------------------------------------------------
+   Gershgorin bound of the elastic Hessian: each contact block has norm
+   max(df/dh, f/r); the largest eigenvalue is at most 2 max_i sum_j of it.
+------------------------------------------------------------------------- */
+
+double PairSPG::max_stiffness_sum()
+{
+  if (!list) error->all(FLERR, "Pair spg: stiffness requested before the neighbor list exists");
+  switch (law) {
+    case SPG::HERTZ: return stiffness_sum_law<SPG::HERTZ>();
+    case SPG::CUBIC: return stiffness_sum_law<SPG::CUBIC>();
+    case SPG::QUINTIC: return stiffness_sum_law<SPG::QUINTIC>();
+    case SPG::POWER: return stiffness_sum_law<SPG::POWER>();
+    default: return stiffness_sum_law<SPG::PIECEWISE>();
+  }
+}
+
+template <int LAW> double PairSPG::stiffness_sum_law()
+{
+  const int nall = atom->nlocal + atom->nghost;
+  if (nall > nmax_stiff) {
+    memory->destroy(stiff);
+    nmax_stiff = atom->nmax;
+    memory->create(stiff, nmax_stiff, "pair:stiff");
+  }
+  for (int i = 0; i < nall; i++) stiff[i] = 0.0;
+
+  double **x = atom->x;
+  double *radius = atom->radius;
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_pair;
+  const double pref = 4.0 / 3.0 * estar;
+
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double delx = x[i][0] - x[j][0];
+      const double dely = x[i][1] - x[j][1];
+      const double delz = x[i][2] - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radius[i] + radius[j];
+      if (rsq >= radsum * radsum) continue;
+      const double r = std::sqrt(rsq);
+      const double rc = radius[i] * radius[j] / radsum;
+      const double eps = (radsum - r) / rc;
+      const double knormal = pref * rc * SPG::dphi<LAW>(eps, nexp);
+      const double ktangent = pref * rc * rc * SPG::phi<LAW>(eps, nexp) / r;
+      const double k = knormal > ktangent ? knormal : ktangent;
+      stiff[i] += k;
+      if (newton || j < nlocal) stiff[j] += k;
+    }
+  }
+  comm_mode = 0;
+  if (newton) comm->reverse_comm(this, 1);
+
+  double kmax = 0.0;
+  for (int i = 0; i < nlocal; i++) kmax = stiff[i] > kmax ? stiff[i] : kmax;
+  double kmax_all;
+  MPI_Allreduce(&kmax, &kmax_all, 1, MPI_DOUBLE, MPI_MAX, world);
+  return kmax_all;
+}
+
+/* ----------------------------------------------------------------------
+   w = H v over owned and ghost atoms, ghosts' v from their owners, ghosts'
+   contributions summed into their owners. Contact block
+   K = (df/dh) n n^T - (f/r) (I - n n^T): w_i += K (v_i - v_j), w_j -= K (v_i - v_j)
+------------------------------------------------------------------------- */
+
+void PairSPG::hessian_apply(const double *vin, double *wout)
+{
+  switch (law) {
+    case SPG::HERTZ: hessian_times<SPG::HERTZ>(vin, wout); break;
+    case SPG::CUBIC: hessian_times<SPG::CUBIC>(vin, wout); break;
+    case SPG::QUINTIC: hessian_times<SPG::QUINTIC>(vin, wout); break;
+    case SPG::POWER: hessian_times<SPG::POWER>(vin, wout); break;
+    default: hessian_times<SPG::PIECEWISE>(vin, wout); break;
+  }
+}
+
+template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
+{
+  comm_mode = 1;
+  comm->forward_comm(this, 3);    // vin is lz_v: ghosts get their owners' values
+
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  for (int i = 0; i < 3 * nall; i++) w[i] = 0.0;
+  const double *const x = atom->x[0];
+  const double *const radius = atom->radius;
+  const int newton = force->newton_pair;
+  const double pref = 4.0 / 3.0 * estar;
+
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double delx = x[3 * i + 0] - x[3 * j + 0];
+      const double dely = x[3 * i + 1] - x[3 * j + 1];
+      const double delz = x[3 * i + 2] - x[3 * j + 2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radius[i] + radius[j];
+      if (rsq >= radsum * radsum) continue;
+      const double r = std::sqrt(rsq);
+      const double rc = radius[i] * radius[j] / radsum;
+      const double eps = (radsum - r) / rc;
+      const double kn = pref * rc * SPG::dphi<LAW>(eps, nexp);
+      const double kt = pref * rc * rc * SPG::phi<LAW>(eps, nexp) / r;
+      const double nx = delx / r, ny = dely / r, nz = delz / r;
+      const double dx = vin[3 * i + 0] - vin[3 * j + 0];
+      const double dy = vin[3 * i + 1] - vin[3 * j + 1];
+      const double dz = vin[3 * i + 2] - vin[3 * j + 2];
+      const double c = (kn + kt) * (nx * dx + ny * dy + nz * dz);
+      const double kx = c * nx - kt * dx, ky = c * ny - kt * dy, kz = c * nz - kt * dz;
+      w[3 * i + 0] += kx;
+      w[3 * i + 1] += ky;
+      w[3 * i + 2] += kz;
+      if (newton || j < nlocal) {
+        w[3 * j + 0] -= kx;
+        w[3 * j + 1] -= ky;
+        w[3 * j + 2] -= kz;
+      }
+    }
+  }
+  if (newton) comm->reverse_comm(this, 3);
+}
+
+/* ----------------------------------------------------------------------
+   largest eigenvalue of the symmetric tridiagonal matrix (alpha, beta) by
+   Sturm bisection, and the last component of its unit eigenvector by
+   inverse iteration (T - sigma I with sigma just above it is definite)
+------------------------------------------------------------------------- */
+
+static double tridiag_top(const std::vector<double> &a, const std::vector<double> &b,
+                          double &slast)
+{
+  const int m = a.size();
+  double lo = a[0], hi = a[0];
+  for (int i = 0; i < m; i++) {
+    const double off = (i > 0 ? std::fabs(b[i - 1]) : 0.0) + (i < m - 1 ? std::fabs(b[i]) : 0.0);
+    lo = std::min(lo, a[i] - off);
+    hi = std::max(hi, a[i] + off);
+  }
+  const double scale = std::max(std::fabs(lo), std::fabs(hi));
+  auto below = [&](double xs) {    // number of eigenvalues < xs
+    int count = 0;
+    double d = 1.0;
+    for (int i = 0; i < m; i++) {
+      d = a[i] - xs - (i > 0 ? b[i - 1] * b[i - 1] / d : 0.0);
+      if (d == 0.0) d = -1e-300;
+      if (d < 0.0) count++;
+    }
+    return count;
+  };
+  double l = lo, h = hi;
+  for (int it = 0; it < 200 && h - l > 1e-15 * scale; it++) {
+    const double mid = 0.5 * (l + h);
+    if (below(mid) == m) h = mid;
+    else l = mid;
+  }
+  const double theta = h;
+
+  // inverse iteration with (T - sigma I), negative definite: Thomas algorithm
+  const double sigma = theta + 1e-10 * scale;
+  std::vector<double> y(m, 1.0), c(m), dd(m);
+  for (int sweep = 0; sweep < 3; sweep++) {
+    // forward elimination
+    dd[0] = a[0] - sigma;
+    c[0] = y[0];
+    for (int i = 1; i < m; i++) {
+      const double l1 = b[i - 1] / dd[i - 1];
+      dd[i] = a[i] - sigma - l1 * b[i - 1];
+      c[i] = y[i] - l1 * c[i - 1];
+    }
+    y[m - 1] = c[m - 1] / dd[m - 1];
+    for (int i = m - 2; i >= 0; i--) y[i] = (c[i] - b[i] * y[i + 1]) / dd[i];
+    double norm = 0.0;
+    for (int i = 0; i < m; i++) norm += y[i] * y[i];
+    norm = std::sqrt(norm);
+    for (int i = 0; i < m; i++) y[i] /= norm;
+  }
+  slast = std::fabs(y[m - 1]);
+  return theta;
+}
+
+/* ----------------------------------------------------------------------
+   Lanczos on the elastic Hessian from a start vector set by the atom IDs
+   (the same on any number of processors). The top Ritz value theta never
+   exceeds lambda_max; its residual |H y - theta y| = beta_m |s_m| bounds
+   the distance to an eigenvalue, so theta + residual is an upper estimate
+   of lambda_max once theta has converged to it (the residual is what keeps
+   the estimate conservative while it has not). Capped by Gershgorin.
+------------------------------------------------------------------------- */
+
+double PairSPG::lambda_max_estimate(int niter)
+{
+  const double lam_gersh = 2.0 * max_stiffness_sum();
+  if (lam_gersh <= 0.0) return 0.0;
+
+  const int nlocal = atom->nlocal;
+  if (atom->nmax > nmax_lz) {
+    memory->destroy(lz_v);
+    memory->destroy(lz_w);
+    nmax_lz = atom->nmax;
+    memory->create(lz_v, 3 * nmax_lz, "pair:lz_v");
+    memory->create(lz_w, 3 * nmax_lz, "pair:lz_w");
+  }
+  std::vector<double> prev(3 * nlocal, 0.0);
+
+  auto dot = [&](const double *p, const double *q) {
+    double sum = 0.0;
+    for (int i = 0; i < 3 * nlocal; i++) sum += p[i] * q[i];
+    double all;
+    MPI_Allreduce(&sum, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+    return all;
+  };
+
+  // start vector: a hash of (atom ID, component), uniform in [-1, 1)
+  const tagint *tag = atom->tag;
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < 3; k++) {
+      uint64_t z = (uint64_t) (3 * (int64_t) tag[i] + k) + 0x9e3779b97f4a7c15ULL;
+      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+      z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+      z ^= z >> 31;
+      lz_v[3 * i + k] = 2.0 * ((double) (z >> 11) * 0x1.0p-53) - 1.0;
+    }
+  double norm = std::sqrt(dot(lz_v, lz_v));
+  for (int i = 0; i < 3 * nlocal; i++) lz_v[i] /= norm;
+
+  std::vector<double> alpha, beta;
+  double beta_prev = 0.0;
+  for (int it = 0; it < niter; it++) {
+    hessian_apply(lz_v, lz_w);
+    const double a = dot(lz_w, lz_v);
+    for (int i = 0; i < 3 * nlocal; i++) lz_w[i] -= a * lz_v[i] + beta_prev * prev[i];
+    const double b = std::sqrt(dot(lz_w, lz_w));
+    alpha.push_back(a);
+    beta.push_back(b);
+    if (!(b > 1e-14 * std::fabs(a))) break;    // invariant subspace: theta is exact
+    for (int i = 0; i < 3 * nlocal; i++) {
+      prev[i] = lz_v[i];
+      lz_v[i] = lz_w[i] / b;
+    }
+    beta_prev = b;
+  }
+
+  double slast = 0.0;
+  const double theta = tridiag_top(alpha, beta, slast);
+  const double lam = theta + beta.back() * slast;
+  return lam < lam_gersh ? lam : lam_gersh;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int PairSPG::pack_forward_comm(int n, int *list, double *buf, int /*pbc_flag*/, int * /*pbc*/)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++) {
+    const int j = list[i];
+    buf[m++] = lz_v[3 * j + 0];
+    buf[m++] = lz_v[3 * j + 1];
+    buf[m++] = lz_v[3 * j + 2];
+  }
+  return m;
+}
+
+void PairSPG::unpack_forward_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    lz_v[3 * i + 0] = buf[m++];
+    lz_v[3 * i + 1] = buf[m++];
+    lz_v[3 * i + 2] = buf[m++];
+  }
+}
+
+int PairSPG::pack_reverse_comm(int n, int first, double *buf)
+{
+  if (comm_mode == 0) {
+    for (int i = 0; i < n; i++) buf[i] = stiff[first + i];
+    return n;
+  }
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    buf[m++] = lz_w[3 * i + 0];
+    buf[m++] = lz_w[3 * i + 1];
+    buf[m++] = lz_w[3 * i + 2];
+  }
+  return m;
+}
+
+void PairSPG::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  if (comm_mode == 0) {
+    for (int i = 0; i < n; i++) stiff[list[i]] += buf[i];
+    return;
+  }
+  int m = 0;
+  for (int i = 0; i < n; i++) {
+    const int j = list[i];
+    lz_w[3 * j + 0] += buf[m++];
+    lz_w[3 * j + 1] += buf[m++];
+    lz_w[3 * j + 2] += buf[m++];
+  }
+}
