@@ -79,23 +79,16 @@ void PairSPG::compute(int eflag, int vflag)
 
   const int near = (ehd || mu > 0.0) ? 1 : 0;
 
-#define SPG_DISPATCH(LAW)                                   \
-  if (evflag) {                                             \
-    if (near) eval<LAW, 1, 1>();                            \
-    else eval<LAW, 0, 1>();                                 \
-  } else {                                                  \
-    if (near) eval<LAW, 1, 0>();                            \
-    else eval<LAW, 0, 0>();                                 \
-  }
-
-  switch (law) {
-    case SPG::HERTZ: SPG_DISPATCH(SPG::HERTZ); break;
-    case SPG::CUBIC: SPG_DISPATCH(SPG::CUBIC); break;
-    case SPG::QUINTIC: SPG_DISPATCH(SPG::QUINTIC); break;
-    case SPG::POWER: SPG_DISPATCH(SPG::POWER); break;
-    default: SPG_DISPATCH(SPG::PIECEWISE); break;
-  }
-#undef SPG_DISPATCH
+  SPG::with_law(law, [&](auto L) {
+    constexpr int LAW = decltype(L)::value;
+    if (evflag) {
+      if (near) eval<LAW, 1, 1>();
+      else eval<LAW, 0, 1>();
+    } else {
+      if (near) eval<LAW, 1, 0>();
+      else eval<LAW, 0, 0>();
+    }
+  });
 
   if (vflag_fdotr) virial_fdotr_compute();
 }
@@ -355,20 +348,13 @@ double PairSPG::single(int i, int j, int /*itype*/, int /*jtype*/, double rsq,
   fforce = 0.0;
   if (rsq >= radsum * radsum) return 0.0;
 
-  const double r = std::sqrt(rsq);
-  const double rc = atom->radius[i] * atom->radius[j] / radsum;
-  const double eps = (radsum - r) / rc;
+  const SPG::Contact c = SPG::contact(rsq, atom->radius[i], atom->radius[j]);
   const double pref = 4.0 / 3.0 * estar;
-  double ph, ps;
-  switch (law) {
-    case SPG::HERTZ: ph = SPG::phi<SPG::HERTZ>(eps, nexp); ps = SPG::psi<SPG::HERTZ>(eps, nexp); break;
-    case SPG::CUBIC: ph = SPG::phi<SPG::CUBIC>(eps, nexp); ps = SPG::psi<SPG::CUBIC>(eps, nexp); break;
-    case SPG::QUINTIC: ph = SPG::phi<SPG::QUINTIC>(eps, nexp); ps = SPG::psi<SPG::QUINTIC>(eps, nexp); break;
-    case SPG::POWER: ph = SPG::phi<SPG::POWER>(eps, nexp); ps = SPG::psi<SPG::POWER>(eps, nexp); break;
-    default: ph = SPG::phi<SPG::PIECEWISE>(eps, nexp); ps = SPG::psi<SPG::PIECEWISE>(eps, nexp); break;
-  }
-  fforce = pref * rc * rc * ph / r;
-  return pref * rc * rc * rc * ps;
+  return SPG::with_law(law, [&](auto L) {
+    constexpr int LAW = decltype(L)::value;
+    fforce = pref * c.rc * c.rc * SPG::phi<LAW>(c.eps, nexp) / c.r;
+    return pref * c.rc * c.rc * c.rc * SPG::psi<LAW>(c.eps, nexp);
+  });
 }
 
 /* ---------------------------------------------------------------------- */

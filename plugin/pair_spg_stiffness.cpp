@@ -34,13 +34,7 @@ using namespace LAMMPS_NS;
 double PairSPG::max_stiffness_sum()
 {
   if (!list) error->all(FLERR, "Pair spg: stiffness requested before the neighbor list exists");
-  switch (law) {
-    case SPG::HERTZ: return stiffness_sum_law<SPG::HERTZ>();
-    case SPG::CUBIC: return stiffness_sum_law<SPG::CUBIC>();
-    case SPG::QUINTIC: return stiffness_sum_law<SPG::QUINTIC>();
-    case SPG::POWER: return stiffness_sum_law<SPG::POWER>();
-    default: return stiffness_sum_law<SPG::PIECEWISE>();
-  }
+  return SPG::with_law(law, [&](auto L) { return stiffness_sum_law<decltype(L)::value>(); });
 }
 
 template <int LAW> double PairSPG::stiffness_sum_law()
@@ -70,9 +64,7 @@ template <int LAW> double PairSPG::stiffness_sum_law()
       const double rsq = delx * delx + dely * dely + delz * delz;
       const double radsum = radius[i] + radius[j];
       if (rsq >= radsum * radsum) continue;
-      const double r = std::sqrt(rsq);
-      const double rc = radius[i] * radius[j] / radsum;
-      const double eps = (radsum - r) / rc;
+      const auto [r, rc, eps] = SPG::contact(rsq, radius[i], radius[j]);
       const double knormal = pref * rc * SPG::dphi<LAW>(eps, nexp);
       const double ktangent = pref * rc * rc * SPG::phi<LAW>(eps, nexp) / r;
       const double k = knormal > ktangent ? knormal : ktangent;
@@ -98,13 +90,7 @@ template <int LAW> double PairSPG::stiffness_sum_law()
 
 void PairSPG::hessian_apply(const double *vin, double *wout)
 {
-  switch (law) {
-    case SPG::HERTZ: hessian_times<SPG::HERTZ>(vin, wout); break;
-    case SPG::CUBIC: hessian_times<SPG::CUBIC>(vin, wout); break;
-    case SPG::QUINTIC: hessian_times<SPG::QUINTIC>(vin, wout); break;
-    case SPG::POWER: hessian_times<SPG::POWER>(vin, wout); break;
-    default: hessian_times<SPG::PIECEWISE>(vin, wout); break;
-  }
+  SPG::with_law(law, [&](auto L) { hessian_times<decltype(L)::value>(vin, wout); });
 }
 
 template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
@@ -131,9 +117,7 @@ template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
       const double rsq = delx * delx + dely * dely + delz * delz;
       const double radsum = radius[i] + radius[j];
       if (rsq >= radsum * radsum) continue;
-      const double r = std::sqrt(rsq);
-      const double rc = radius[i] * radius[j] / radsum;
-      const double eps = (radsum - r) / rc;
+      const auto [r, rc, eps] = SPG::contact(rsq, radius[i], radius[j]);
       const double kn = pref * rc * SPG::dphi<LAW>(eps, nexp);
       const double kt = pref * rc * rc * SPG::phi<LAW>(eps, nexp) / r;
       const double nx = delx / r, ny = dely / r, nz = delz / r;

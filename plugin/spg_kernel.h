@@ -18,12 +18,41 @@
 #define SPG_KERNEL_H
 
 #include <cmath>
+#include <type_traits>
 
 namespace SPG {
 
 // HERTZ, CUBIC, QUINTIC: power laws with exponents 3/2, 3, 5 (no pow());
 // POWER: any other exponent n > 1; PIECEWISE: generalized Hertz.
 enum Law { HERTZ = 0, CUBIC = 1, QUINTIC = 2, POWER = 3, PIECEWISE = 4 };
+
+/// f(std::integral_constant<int, LAW>{}) for the law chosen at run time: the one
+/// place where the law of the input becomes a template argument of the kernels.
+template <class F> inline decltype(auto) with_law(int law, F &&f)
+{
+  switch (law) {
+    case HERTZ: return f(std::integral_constant<int, HERTZ>{});
+    case CUBIC: return f(std::integral_constant<int, CUBIC>{});
+    case QUINTIC: return f(std::integral_constant<int, QUINTIC>{});
+    case POWER: return f(std::integral_constant<int, POWER>{});
+    default: return f(std::integral_constant<int, PIECEWISE>{});
+  }
+}
+
+/// Geometry of an overlapping pair (rsq < (ri + rj)^2): distance r, reduced
+/// radius Rc = ri rj / (ri + rj) and dimensionless overlap eps = (ri + rj - r) / Rc.
+/// The force loop of PairSPG::eval() computes the same with fewer divisions.
+struct Contact {
+  double r, rc, eps;
+};
+
+inline Contact contact(double rsq, double ri, double rj)
+{
+  const double radsum = ri + rj;
+  const double r = std::sqrt(rsq);
+  const double rc = ri * rj / radsum;
+  return {r, rc, (radsum - r) / rc};
+}
 
 // Generalized Hertz: n = 3/2 up to EPS1, 3 up to EPS2, 5 beyond. The
 // prefactors make the force continuous at both joints; the published
