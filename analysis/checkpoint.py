@@ -17,6 +17,8 @@ import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from analysis.io import write_text
+
 MANIFEST = "checkpoint.json"
 SAMPLES = "samples.txt"
 #: Checkpoints kept: the newest and the one before it, in case the newest is damaged.
@@ -90,13 +92,6 @@ def _fsync(path: Path) -> None:
         os.fsync(handle.fileno())
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    _fsync(tmp)
-    os.replace(tmp, path)
-
-
 def restart_name(step: int) -> str:
     """File name of the checkpoint at time step ``step``."""
     return f"restart.{step}.lmp"
@@ -115,7 +110,7 @@ def record(outdir: Path, signature: str, written: Path, step: int,
     os.replace(written, outdir / name)
     entry = Checkpoint(name, step, (outdir / name).stat().st_size, _digest(outdir / name))
     entries = [c for c in [keep] if c is not None and c.restart != name][-(KEPT - 1):] + [entry]
-    _write_atomic(outdir / MANIFEST, json.dumps(
+    write_text(outdir / MANIFEST, json.dumps(
         {"signature": signature, "checkpoints": [asdict(c) for c in entries]}, indent=1))
     named = {c.restart for c in entries}
     for path in outdir.glob("restart.*.lmp"):
@@ -137,7 +132,7 @@ def rewind_samples(path: Path, step: int) -> None:
     kept = [line for line in lines
             if line.startswith("#") or not line.strip() or float(line.split()[0]) <= step]
     if len(kept) != len(lines) or not text.endswith("\n"):
-        _write_atomic(path, "".join(kept))
+        write_text(path, "".join(kept))
 
 
 def remove(outdir: Path) -> None:

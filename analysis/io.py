@@ -88,7 +88,14 @@ def _atomic_text(path: PathLike, write: Callable[[IO[str]], None]) -> Path:
     with _atomic_path(path) as tmp:
         with open(tmp, "w", encoding="utf-8", newline="") as handle:
             write(handle)
+            handle.flush()
+            os.fsync(handle.fileno())  # on disk before the rename: a lost node leaves the old file
     return Path(path)
+
+
+def write_text(path: PathLike, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (temporary file, synced, renamed)."""
+    return _atomic_text(path, lambda handle: handle.write(text))
 
 
 # --------------------------------------------------------------------------------------------

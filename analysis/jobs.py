@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 
 from analysis import checkpoint
-from analysis.io import read_lammps_columns, write_timeseries
+from analysis.io import read_lammps_columns, write_text, write_timeseries
 from analysis.lammps_plugin import open_lammps
 from analysis.provenance import software_versions
 from analysis.steady import SteadyState, steady_state, stress_drops
@@ -173,16 +173,10 @@ class Checkpoints:
         self.session(f"write_restart {self.outdir}/restart.tmp")
         if self.session.rank == 0:
             if samples is not None:
-                _atomic_write_text(self.outdir / checkpoint.SAMPLES, samples)
+                write_text(self.outdir / checkpoint.SAMPLES, samples)
             self.last = checkpoint.record(self.outdir, signature(self.args),
                                           self.outdir / "restart.tmp", self.session.step,
                                           self.last)
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def _verdict_attrs(verdict: SteadyState) -> dict[str, Any]:

@@ -71,8 +71,8 @@ def quasistatic_seconds(n_particles: int, strain: float, dgamma: float, modulus:
     return START_SECONDS + iterations * n_particles * QS_PARTICLE_ITERATION
 
 
-def time_limit_minutes(seconds: float, attempt: int, factor: float = 3.0,
-                       margin_minutes: float = 10.0) -> int:
+def time_limit_minutes(seconds: float, attempt: int, *, factor: float,
+                       margin_minutes: float) -> int:
     """Scheduler time limit in whole minutes: margin + factor x the expected one-core minutes
     (at least 1), times the attempt. One-core, so on K ranks it errs long by about K."""
     return max(1, math.ceil(margin_minutes + factor * seconds / 60)) * attempt

@@ -59,6 +59,7 @@ class PairSPG : public Pair {
   int comm_mode;          // what the pack/unpack functions move: COMM_STIFF or COMM_VEC
 
   template <int LAW, int NEAR, int EVFLAG> void eval();
+  template <class F> void each_contact(F &&);
   template <int LAW> double stiffness_sum_law();
   template <int LAW> void hessian_times(const double *, double *);
   void hessian_apply(const double *, double *);

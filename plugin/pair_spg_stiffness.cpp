@@ -37,6 +37,30 @@ double PairSPG::max_stiffness_sum()
   return SPG::with_law(law, [&](auto L) { return stiffness_sum_law<decltype(L)::value>(); });
 }
 
+/* ----------------------------------------------------------------------
+   f(i, j, del, contact) for every overlapping pair of the neighbor list,
+   del = x_i - x_j: the pair loop of the stiffness sum and the Hessian product
+------------------------------------------------------------------------- */
+
+template <class F> void PairSPG::each_contact(F &&f)
+{
+  const double *const x = atom->x[0];
+  const double *const radius = atom->radius;
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double del[3] = {x[3 * i + 0] - x[3 * j + 0], x[3 * i + 1] - x[3 * j + 1],
+                             x[3 * i + 2] - x[3 * j + 2]};
+      const double rsq = del[0] * del[0] + del[1] * del[1] + del[2] * del[2];
+      const double radsum = radius[i] + radius[j];
+      if (rsq >= radsum * radsum) continue;
+      f(i, j, del, SPG::contact(rsq, radius[i], radius[j]));
+    }
+  }
+}
+
 template <int LAW> double PairSPG::stiffness_sum_law()
 {
   const int nall = atom->nlocal + atom->nghost;
@@ -47,31 +71,16 @@ template <int LAW> double PairSPG::stiffness_sum_law()
   }
   for (int i = 0; i < nall; i++) stiff[i] = 0.0;
 
-  double **x = atom->x;
-  double *radius = atom->radius;
   const int nlocal = atom->nlocal;
   const int newton = force->newton_pair;
   const double pref = 4.0 / 3.0 * estar;
-
-  for (int ii = 0; ii < list->inum; ii++) {
-    const int i = list->ilist[ii];
-    const int *jlist = list->firstneigh[i];
-    for (int jj = 0; jj < list->numneigh[i]; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      const double delx = x[i][0] - x[j][0];
-      const double dely = x[i][1] - x[j][1];
-      const double delz = x[i][2] - x[j][2];
-      const double rsq = delx * delx + dely * dely + delz * delz;
-      const double radsum = radius[i] + radius[j];
-      if (rsq >= radsum * radsum) continue;
-      const auto [r, rc, eps] = SPG::contact(rsq, radius[i], radius[j]);
-      const double knormal = pref * rc * SPG::dphi<LAW>(eps, nexp);
-      const double ktangent = pref * rc * rc * SPG::phi<LAW>(eps, nexp) / r;
-      const double k = knormal > ktangent ? knormal : ktangent;
-      stiff[i] += k;
-      if (newton || j < nlocal) stiff[j] += k;
-    }
-  }
+  each_contact([&](int i, int j, const double *, const SPG::Contact &c) {
+    const double knormal = pref * c.rc * SPG::dphi<LAW>(c.eps, nexp);
+    const double ktangent = pref * c.rc * c.rc * SPG::phi<LAW>(c.eps, nexp) / c.r;
+    const double k = knormal > ktangent ? knormal : ktangent;
+    stiff[i] += k;
+    if (newton || j < nlocal) stiff[j] += k;
+  });
   comm_mode = 0;
   if (newton) comm->reverse_comm(this, 1);
 
@@ -101,41 +110,26 @@ template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
   for (int i = 0; i < 3 * nall; i++) w[i] = 0.0;
-  const double *const x = atom->x[0];
-  const double *const radius = atom->radius;
   const int newton = force->newton_pair;
   const double pref = 4.0 / 3.0 * estar;
-
-  for (int ii = 0; ii < list->inum; ii++) {
-    const int i = list->ilist[ii];
-    const int *jlist = list->firstneigh[i];
-    for (int jj = 0; jj < list->numneigh[i]; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      const double delx = x[3 * i + 0] - x[3 * j + 0];
-      const double dely = x[3 * i + 1] - x[3 * j + 1];
-      const double delz = x[3 * i + 2] - x[3 * j + 2];
-      const double rsq = delx * delx + dely * dely + delz * delz;
-      const double radsum = radius[i] + radius[j];
-      if (rsq >= radsum * radsum) continue;
-      const auto [r, rc, eps] = SPG::contact(rsq, radius[i], radius[j]);
-      const double kn = pref * rc * SPG::dphi<LAW>(eps, nexp);
-      const double kt = pref * rc * rc * SPG::phi<LAW>(eps, nexp) / r;
-      const double nx = delx / r, ny = dely / r, nz = delz / r;
-      const double dx = vin[3 * i + 0] - vin[3 * j + 0];
-      const double dy = vin[3 * i + 1] - vin[3 * j + 1];
-      const double dz = vin[3 * i + 2] - vin[3 * j + 2];
-      const double c = (kn + kt) * (nx * dx + ny * dy + nz * dz);
-      const double kx = c * nx - kt * dx, ky = c * ny - kt * dy, kz = c * nz - kt * dz;
-      w[3 * i + 0] += kx;
-      w[3 * i + 1] += ky;
-      w[3 * i + 2] += kz;
-      if (newton || j < nlocal) {
-        w[3 * j + 0] -= kx;
-        w[3 * j + 1] -= ky;
-        w[3 * j + 2] -= kz;
-      }
+  each_contact([&](int i, int j, const double *del, const SPG::Contact &c) {
+    const double kn = pref * c.rc * SPG::dphi<LAW>(c.eps, nexp);
+    const double kt = pref * c.rc * c.rc * SPG::phi<LAW>(c.eps, nexp) / c.r;
+    const double nx = del[0] / c.r, ny = del[1] / c.r, nz = del[2] / c.r;
+    const double dx = vin[3 * i + 0] - vin[3 * j + 0];
+    const double dy = vin[3 * i + 1] - vin[3 * j + 1];
+    const double dz = vin[3 * i + 2] - vin[3 * j + 2];
+    const double cn = (kn + kt) * (nx * dx + ny * dy + nz * dz);
+    const double kx = cn * nx - kt * dx, ky = cn * ny - kt * dy, kz = cn * nz - kt * dz;
+    w[3 * i + 0] += kx;
+    w[3 * i + 1] += ky;
+    w[3 * i + 2] += kz;
+    if (newton || j < nlocal) {
+      w[3 * j + 0] -= kx;
+      w[3 * j + 1] -= ky;
+      w[3 * j + 2] -= kz;
     }
-  }
+  });
   if (newton) comm->reverse_comm(this, 3);
 }
 
