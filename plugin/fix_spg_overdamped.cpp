@@ -5,8 +5,10 @@
 
      u_i = v_stream(x_i) + M f_i,    M = f_phi / (6 pi R eta_s),
 
-   integrated with forward Euler (x += dt u). f_i holds the pair forces of
-   the previous positions and velocities. v_stream is the affine flow of
+   integrated with forward Euler (x += dt u), MODEL.md's scheme, or with
+   'integrator implicit' linearly implicit Euler (fix_spg_overdamped_implicit.cpp),
+   whose step is not bound by the stiffest contact. f_i holds the pair forces
+   of the previous positions and velocities. v_stream is the affine flow of
    fix deform, computed from the box rates the way compute temp/deform
    does, so its origin is the one LAMMPS's velocity remap (remap v) uses
    and a particle crossing a y boundary sees no jump in its drag.
@@ -57,13 +59,16 @@ using namespace FixConst;
                                [radius R] [safety s]
                                [bound lanczos|gershgorin] [iterations n]
                                [neigh affine|lammps]
+                               [integrator euler|implicit] [tolerance t]
 ------------------------------------------------------------------------- */
 
 enum { BOUND_LANCZOS = 0, BOUND_GERSHGORIN = 1 };
+enum { INTEGRATOR_EULER = 0, INTEGRATOR_IMPLICIT = 1 };
 
 FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), shear(0), fphi(0.01), eta(1.0), radius(-1.0), safety(0.5),
-    bound(BOUND_LANCZOS), lanczos_iter(40), mobility(0.0), dt(0.0), first_run(1),
+    bound(BOUND_LANCZOS), lanczos_iter(40), integrator(INTEGRATOR_EULER), cg_tol(1e-8),
+    cg_maxiter(1000), cg_iterations(0.0), cg_steps(0), cg_work(nullptr), cg_nmax(0), mobility(0.0), dt(0.0), first_run(1),
     affine_check(1), affine_active(0), saved_build_once(0), lamda_hold(nullptr), nhold(0),
     maxhold(0), hold_step(-1), scalar_cache(0.0), scalar_step(-1), image_hold(nullptr),
     maximage(0), flip_step(-1)
@@ -73,8 +78,11 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
   force_reneighbor = 1;    // the affine rebuild check triggers builds through next_reneighbor
   next_reneighbor = -1;
   scalar_flag = 1;    // f_ID: the time step allowed by the stiffness bound
+  vector_flag = 1;    // f_ID[1]: mean CG iterations per implicit step of this run
+  size_vector = 1;
   global_freq = 1;
   extscalar = 0;
+  extvector = 0;
 
   int iarg = 3;
   while (iarg < narg) {
@@ -94,8 +102,7 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
       if (radius <= 0.0) error->all(FLERR, "Fix spg/overdamped: radius must be > 0, got {}", radius);
     } else if (key == "safety") {
       safety = utils::numeric(FLERR, val, false, lmp);
-      if (safety <= 0.0 || safety > 1.0)
-        error->all(FLERR, "Fix spg/overdamped: safety must be in (0, 1], got {}", safety);
+      if (!(safety > 0.0)) error->all(FLERR, "Fix spg/overdamped: safety must be > 0, got {}", safety);
     } else if (key == "bound") {
       const std::string b = val;
       if (b == "lanczos") bound = BOUND_LANCZOS;
@@ -111,14 +118,29 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
       if (b == "affine") affine_check = 1;
       else if (b == "lammps") affine_check = 0;
       else error->all(FLERR, "Fix spg/overdamped: neigh must be affine or lammps, got '{}'", b);
+    } else if (key == "integrator") {
+      const std::string b = val;
+      if (b == "euler") integrator = INTEGRATOR_EULER;
+      else if (b == "implicit") integrator = INTEGRATOR_IMPLICIT;
+      else
+        error->all(FLERR, "Fix spg/overdamped: integrator must be euler or implicit, got '{}'", b);
+    } else if (key == "tolerance") {
+      cg_tol = utils::numeric(FLERR, val, false, lmp);
+      if (!(cg_tol > 0.0 && cg_tol < 1.0))
+        error->all(FLERR, "Fix spg/overdamped: tolerance must be in (0, 1), got {}", cg_tol);
     } else {
       error->all(FLERR,
                  "Fix spg/overdamped: unknown keyword '{}': expected shear, fphi, eta, radius, "
-                 "safety, bound, iterations or neigh",
+                 "safety, bound, iterations, neigh, integrator or tolerance",
                  key);
     }
     iarg += 2;
   }
+  // Euler's step is a fraction of its stability bound; the implicit step's scale is one of
+  // accuracy, which a larger multiple may still meet
+  if (integrator == INTEGRATOR_EULER && safety > 1.0)
+    error->all(FLERR, "Fix spg/overdamped: safety must be in (0, 1] with integrator euler "
+                      "(the fraction of the stability bound), got {}", safety);
   for (int k = 0; k < 6; k++) h_hold[k] = 0.0;
 }
 
@@ -128,6 +150,7 @@ FixSPGOverdamped::~FixSPGOverdamped()
 {
   memory->destroy(lamda_hold);
   memory->destroy(image_hold);
+  memory->destroy(cg_work);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -165,6 +188,19 @@ void FixSPGOverdamped::init()
     if (!deform_seen)
       error->all(FLERR, "Fix spg/overdamped: fix deform must be defined before fix {} "
                         "(spg/overdamped follows the box change at the end of each step)", id);
+  }
+
+  if (integrator == INTEGRATOR_IMPLICIT) {
+    auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
+    if (!pair)
+      error->all(FLERR, "Fix spg/overdamped: integrator implicit needs pair_style spg (its "
+                        "contact stiffness is the step's Jacobian)");
+    // the near-field drag depends on the velocities, which the implicit step would have to
+    // solve for too; taken from the step before (as forward Euler does) it would lag by a
+    // step far longer than the drag's own relaxation time
+    if (pair->velocity_dependent())
+      error->all(FLERR, "Fix spg/overdamped: integrator implicit does not support the "
+                        "near-field drag of pair spg (ehd or mu > 0): use integrator euler");
   }
 
   const double r = radius > 0.0 ? radius : mean_radius();
@@ -289,9 +325,12 @@ void FixSPGOverdamped::setup(int /*vflag*/)
                    dtnew, safety);
   }
   dt = update->dt;
-  set_velocities();
+  // the implicit step's velocities are its last solution, the start of its next one
+  if (integrator == INTEGRATOR_EULER) set_velocities();
   if (shear) hold_box();
   scalar_step = -1;
+  cg_iterations = 0.0;
+  cg_steps = 0;
 
   // replace LAMMPS's distance check for this run, if it is on and the hold
   // positions belong to the current lists (a 'run pre no' may skip the build)
@@ -407,7 +446,7 @@ void FixSPGOverdamped::post_run()
 
 double FixSPGOverdamped::memory_usage()
 {
-  return 3.0 * maxhold * sizeof(double) + (double) maximage * sizeof(imageint);
+  return (3.0 * maxhold + 21.0 * cg_nmax) * sizeof(double) + (double) maximage * sizeof(imageint);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -415,15 +454,25 @@ double FixSPGOverdamped::memory_usage()
 void FixSPGOverdamped::initial_integrate(int /*vflag*/)
 {
   // u = v_stream(x) + M f, then x += dt M f (the non-affine part; the affine
-  // part follows the box in end_of_step()), in one pass over the atoms
+  // part follows the box in end_of_step()), in one pass over the atoms; the
+  // implicit step replaces dt M f by its solution d
+  const double *f = atom->f[0];
+  if (integrator == INTEGRATOR_IMPLICIT) {
+    if (atom->nmax > cg_nmax) {
+      cg_nmax = atom->nmax;
+      memory->destroy(cg_work);
+      memory->create(cg_work, 21 * cg_nmax, "spg/overdamped:cg_work");
+    }
+    implicit_velocity(cg_work);
+    f = cg_work;    // the non-affine velocity of the step, in place of M f
+  }
   double *const x = atom->x[0];
   double *const v = atom->v[0];
-  const double *const f = atom->f[0];
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  const double m = mobility;
+  const double m = integrator == INTEGRATOR_IMPLICIT ? 1.0 : mobility;
   const double dtl = dt;
-  const double dtm = dt * mobility;
+  const double dtm = dt * m;
   const int bit = groupbit;
 
   if (!shear) {
@@ -473,6 +522,7 @@ void FixSPGOverdamped::post_force(int /*vflag*/)
 void FixSPGOverdamped::hold_box()
 {
   for (int k = 0; k < 3; k++) boxlo_force[k] = domain->boxlo[k];
+  for (int k = 0; k < 6; k++) h_force[k] = domain->h[k];
   for (int k = 0; k < 6; k++) h_inv_force[k] = domain->h_inv[k];
 }
 
@@ -605,6 +655,14 @@ double FixSPGOverdamped::stable_dt()
 {
   auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
   if (!pair) return 0.0;
+  if (integrator == INTEGRATOR_IMPLICIT) {
+    // accuracy, not stability: the relaxation time of a typical contact network, 1 / (M k),
+    // k the mean normal stiffness summed per atom (the mean, not the max, of Gershgorin's sum)
+    pair->linearize();
+    const double kmean = pair->mean_normal_stiffness();
+    if (kmean <= 0.0) return 0.0;
+    return safety / (mobility * kmean);
+  }
   if (bound == BOUND_GERSHGORIN) {
     const double kmax = pair->max_stiffness_sum();
     if (kmax <= 0.0) return 0.0;
@@ -613,6 +671,11 @@ double FixSPGOverdamped::stable_dt()
   const double lam = pair->lambda_max_estimate(lanczos_iter);
   if (lam <= 0.0) return 0.0;
   return safety * 2.0 / (mobility * lam);
+}
+
+double FixSPGOverdamped::compute_vector(int /*n*/)
+{
+  return cg_steps > 0 ? cg_iterations / static_cast<double>(cg_steps) : 0.0;
 }
 
 double FixSPGOverdamped::compute_scalar()

@@ -28,11 +28,13 @@ class FixSPGOverdamped : public Fix {
   void post_run() override;
   void reset_dt() override;
   double compute_scalar() override;
+  double compute_vector(int) override;
   double memory_usage() override;
   void write_restart(FILE *) override;
   void restart(char *) override;
 
-  // time step (in time units) that the stiffness bound allows now
+  // time step (in time units) that the stiffness bound allows now: the stability bound of
+  // forward Euler, or the accuracy scale of the linearly implicit step
   double stable_dt();
 
  protected:
@@ -43,11 +45,18 @@ class FixSPGOverdamped : public Fix {
   double safety;       // fraction of the stability bound used as time step
   int bound;           // BOUND_LANCZOS or BOUND_GERSHGORIN
   int lanczos_iter;    // Lanczos iterations of the lambda_max estimate
+  int integrator;      // INTEGRATOR_EULER or INTEGRATOR_IMPLICIT
+  double cg_tol;       // implicit step: CG residual relative to the right-hand side
+  int cg_maxiter;      // implicit step: CG iterations before it fails
+  double cg_iterations;    // implicit step: CG iterations summed over this run (f_ID[1])
+  bigint cg_steps;         // and the steps that took them
+  double *cg_work;         // implicit step: u, r, z, p, q (3 per atom) and P^-1 (6 per atom)
+  int cg_nmax;
   double mobility;     // M = fphi / (6 pi R eta)
   double dt;
   int first_run;       // 1 until a run has set the velocities (kept in restart files)
   // box of the last force evaluation (shear only): the affine step maps positions from it
-  double boxlo_force[3], h_inv_force[6];
+  double boxlo_force[3], h_force[6], h_inv_force[6];
 
   // neighbor-list rebuild check that discounts the affine motion (shear only)
   int affine_check;        // keyword: 1 to use it when LAMMPS's distance check is on
@@ -67,6 +76,7 @@ class FixSPGOverdamped : public Fix {
   bigint flip_step;
 
   void set_velocities();
+  void implicit_velocity(double *);
   void store_hold();
   void stream_velocity(const double *, double *);
   void hold_box();

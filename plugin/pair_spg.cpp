@@ -34,8 +34,9 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   finitecutflag = 1;
   // stiffness sums (1 value) and Lanczos vectors (3 values) of ghosts, for the
   // time-step bound; the force loop itself needs no communication of its own
+  // and the diagonal blocks of the implicit step (6 values)
   comm_forward = 3;
-  comm_reverse = 3;
+  comm_reverse = 6;
   comm_mode = 0;
 
   law = SPG::HERTZ;
@@ -49,6 +50,8 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   nmax_stiff = 0;
   lz_v = lz_w = nullptr;
   nmax_lz = 0;
+  kblock = nullptr;
+  nmax_kblock = 0;
 
   // extra quantities for compute pair: number of contacts, sum of overlaps
   nextra = 2;
@@ -64,6 +67,7 @@ PairSPG::~PairSPG()
   memory->destroy(stiff);
   memory->destroy(lz_v);
   memory->destroy(lz_w);
+  memory->destroy(kblock);
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
@@ -437,5 +441,7 @@ void PairSPG::write_data_all(FILE *fp)
 
 double PairSPG::memory_usage()
 {
-  return Pair::memory_usage() + (double) (nmax_stiff + 6 * nmax_lz) * sizeof(double);
+  return Pair::memory_usage() +
+      (double) (nmax_stiff + 6 * nmax_lz + 6 * nmax_kblock + kc_del.size()) * sizeof(double) +
+      (double) (kc_i.size() + kc_j.size()) * sizeof(int);
 }

@@ -4,7 +4,8 @@
    pair_style spg: the stiffness of the contacts, which bounds the stable
    time step of fix spg/overdamped (its f_ID and the checks of in.shear):
    the Gershgorin bound, the product with the elastic Hessian and the
-   Lanczos estimate of its largest eigenvalue, with the communication of
+   Lanczos estimate of its largest eigenvalue; and the normal stiffness K
+   that its linearly implicit step solves with. With the communication of
    ghost values they need (the force loop itself needs none).
 ------------------------------------------------------------------------- */
 
@@ -25,6 +26,10 @@
 #include <vector>
 
 using namespace LAMMPS_NS;
+
+// what pack/unpack_*_comm() move: stiffness sums (reverse, 1 value), Lanczos or
+// implicit-step vectors lz_v / lz_w (3 values), diagonal blocks of K (reverse, 6 values)
+enum { COMM_STIFF = 0, COMM_VEC = 1, COMM_BLOCK = 2 };
 
 /* ----------------------------------------------------------------------
    Gershgorin bound of the elastic Hessian: each contact block has norm
@@ -81,7 +86,7 @@ template <int LAW> double PairSPG::stiffness_sum_law()
     stiff[i] += k;
     if (newton || j < nlocal) stiff[j] += k;
   });
-  comm_mode = 0;
+  comm_mode = COMM_STIFF;
   if (newton) comm->reverse_comm(this, 1);
 
   double kmax = 0.0;
@@ -104,7 +109,7 @@ void PairSPG::hessian_apply(const double *vin, double *wout)
 
 template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
 {
-  comm_mode = 1;
+  comm_mode = COMM_VEC;
   comm->forward_comm(this, 3);    // vin is lz_v: ghosts get their owners' values
 
   const int nlocal = atom->nlocal;
@@ -131,6 +136,129 @@ template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
     }
   });
   if (newton) comm->reverse_comm(this, 3);
+}
+
+/* ----------------------------------------------------------------------
+   normal stiffness K at the current positions: per contact del and
+   c = (df/dh) / r^2 (K's off-diagonal block is -c del del^T), per atom the
+   block sum_j c del del^T
+------------------------------------------------------------------------- */
+
+void PairSPG::linearize()
+{
+  if (!list) error->all(FLERR, "Pair spg: stiffness requested before the neighbor list exists");
+  const int nall = atom->nlocal + atom->nghost;
+  if (nall > nmax_kblock) {
+    memory->destroy(kblock);
+    nmax_kblock = atom->nmax;
+    memory->create(kblock, 6 * nmax_kblock, "pair:kblock");
+  }
+  for (int i = 0; i < 6 * nall; i++) kblock[i] = 0.0;
+  kc_i.clear();
+  kc_j.clear();
+  kc_del.clear();
+
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_pair;
+  const double pref = 4.0 / 3.0 * estar;
+  SPG::with_law(law, [&](auto L) {
+    constexpr int LAW = decltype(L)::value;
+    each_contact([&](int i, int j, const double *del, const SPG::Contact &c) {
+      const double k = pref * c.rc * SPG::dphi<LAW>(c.eps, nexp) / (c.r * c.r);
+      const double b[6] = {k * del[0] * del[0], k * del[1] * del[1], k * del[2] * del[2],
+                           k * del[1] * del[2], k * del[0] * del[2], k * del[0] * del[1]};
+      for (int m = 0; m < 6; m++) kblock[6 * i + m] += b[m];
+      if (newton || j < nlocal)
+        for (int m = 0; m < 6; m++) kblock[6 * j + m] += b[m];
+      kc_i.push_back(i);
+      kc_j.push_back(j);
+      kc_del.insert(kc_del.end(), {del[0], del[1], del[2], k});
+    });
+  });
+  comm_mode = COMM_BLOCK;
+  if (newton) comm->reverse_comm(this, 6);
+
+  if (atom->nmax > nmax_lz) {
+    memory->destroy(lz_v);
+    memory->destroy(lz_w);
+    nmax_lz = atom->nmax;
+    memory->create(lz_v, 3 * nmax_lz, "pair:lz_v");
+    memory->create(lz_w, 3 * nmax_lz, "pair:lz_w");
+  }
+}
+
+/* ----------------------------------------------------------------------
+   w_i += c del (del . u_ij), w_j -= the same, for every contact: u_ij is
+   v_i - v_j (v sent to the ghosts first) or D del; ghosts' contributions
+   are summed into their owners
+------------------------------------------------------------------------- */
+
+template <class U> void PairSPG::each_normal_block(U &&relative, double *w)
+{
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  for (int i = 0; i < 3 * nall; i++) lz_w[i] = 0.0;
+  const int newton = force->newton_pair;
+  const int ncontact = kc_i.size();
+  const double *d = kc_del.data();
+  for (int c = 0; c < ncontact; c++, d += 4) {
+    const int i = kc_i[c], j = kc_j[c];
+    double u[3];
+    relative(i, j, d, u);
+    const double s = d[3] * (d[0] * u[0] + d[1] * u[1] + d[2] * u[2]);
+    lz_w[3 * i + 0] += s * d[0];
+    lz_w[3 * i + 1] += s * d[1];
+    lz_w[3 * i + 2] += s * d[2];
+    if (newton || j < nlocal) {
+      lz_w[3 * j + 0] -= s * d[0];
+      lz_w[3 * j + 1] -= s * d[1];
+      lz_w[3 * j + 2] -= s * d[2];
+    }
+  }
+  comm_mode = COMM_VEC;
+  if (newton) comm->reverse_comm(this, 3);
+  for (int i = 0; i < 3 * nlocal; i++) w[i] = lz_w[i];
+}
+
+void PairSPG::normal_stiffness_times(const double *v, double *w)
+{
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < 3 * nlocal; i++) lz_v[i] = v[i];
+  comm_mode = COMM_VEC;
+  comm->forward_comm(this, 3);
+  const double *vv = lz_v;
+  each_normal_block(
+      [vv](int i, int j, const double *, double *u) {
+        for (int k = 0; k < 3; k++) u[k] = vv[3 * i + k] - vv[3 * j + k];
+      },
+      w);
+}
+
+void PairSPG::normal_stiffness_deformation(const double *dmat, double *w)
+{
+  each_normal_block(
+      [dmat](int, int, const double *del, double *u) {
+        for (int k = 0; k < 3; k++)
+          u[k] = dmat[3 * k + 0] * del[0] + dmat[3 * k + 1] * del[1] + dmat[3 * k + 2] * del[2];
+      },
+      w);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PairSPG::mean_normal_stiffness()
+{
+  double local[2] = {0.0, 0.0};
+  for (int i = 0; i < atom->nlocal; i++) {
+    const double trace = kblock[6 * i + 0] + kblock[6 * i + 1] + kblock[6 * i + 2];
+    if (trace > 0.0) {
+      local[0] += trace;
+      local[1] += 1.0;
+    }
+  }
+  double global[2];
+  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, world);
+  return global[1] > 0.0 ? global[0] / global[1] : 0.0;
 }
 
 /* ----------------------------------------------------------------------
@@ -285,9 +413,13 @@ void PairSPG::unpack_forward_comm(int n, int first, double *buf)
 
 int PairSPG::pack_reverse_comm(int n, int first, double *buf)
 {
-  if (comm_mode == 0) {
+  if (comm_mode == COMM_STIFF) {
     for (int i = 0; i < n; i++) buf[i] = stiff[first + i];
     return n;
+  }
+  if (comm_mode == COMM_BLOCK) {
+    for (int i = 0; i < 6 * n; i++) buf[i] = kblock[6 * first + i];
+    return 6 * n;
   }
   int m = 0;
   for (int i = first; i < first + n; i++) {
@@ -300,8 +432,13 @@ int PairSPG::pack_reverse_comm(int n, int first, double *buf)
 
 void PairSPG::unpack_reverse_comm(int n, int *list, double *buf)
 {
-  if (comm_mode == 0) {
+  if (comm_mode == COMM_STIFF) {
     for (int i = 0; i < n; i++) stiff[list[i]] += buf[i];
+    return;
+  }
+  if (comm_mode == COMM_BLOCK) {
+    for (int i = 0; i < n; i++)
+      for (int k = 0; k < 6; k++) kblock[6 * list[i] + k] += buf[6 * i + k];
     return;
   }
   int m = 0;
