@@ -67,7 +67,7 @@ enum { INTEGRATOR_EULER = 0, INTEGRATOR_IMPLICIT = 1 };
 
 FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), shear(0), fphi(0.01), eta(1.0), radius(-1.0), safety(0.5),
-    bound(BOUND_LANCZOS), lanczos_iter(40), integrator(INTEGRATOR_EULER), cg_tol(1e-8),
+    bound(BOUND_LANCZOS), lanczos_iter(40), integrator(INTEGRATOR_EULER), cg_tol(1e-3),
     cg_maxiter(1000), cg_iterations(0.0), cg_steps(0), cg_work(nullptr), cg_nmax(0), mobility(0.0), dt(0.0), first_run(1),
     affine_check(1), affine_active(0), saved_build_once(0), lamda_hold(nullptr), nhold(0),
     maxhold(0), hold_step(-1), scalar_cache(0.0), scalar_step(-1), image_hold(nullptr),
@@ -157,8 +157,8 @@ FixSPGOverdamped::~FixSPGOverdamped()
 
 int FixSPGOverdamped::setmask()
 {
-  return INITIAL_INTEGRATE | POST_INTEGRATE | PRE_EXCHANGE | POST_NEIGHBOR | POST_FORCE |
-      END_OF_STEP | POST_RUN;
+  return INITIAL_INTEGRATE | POST_INTEGRATE | PRE_EXCHANGE | POST_NEIGHBOR | PRE_FORCE |
+      POST_FORCE | END_OF_STEP | POST_RUN;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -511,6 +511,22 @@ void FixSPGOverdamped::initial_integrate(int /*vflag*/)
 }
 
 /* ----------------------------------------------------------------------
+   the implicit step of the next step solves with the K of this step's forces
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::setup_pre_force(int vflag)
+{
+  pre_force(vflag);
+}
+
+void FixSPGOverdamped::pre_force(int /*vflag*/)
+{
+  if (integrator != INTEGRATOR_IMPLICIT) return;
+  auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
+  if (pair) pair->request_contacts();
+}
+
+/* ----------------------------------------------------------------------
    the box of this step's forces, after any flip of fix deform (pre_exchange)
 ------------------------------------------------------------------------- */
 
@@ -522,7 +538,6 @@ void FixSPGOverdamped::post_force(int /*vflag*/)
 void FixSPGOverdamped::hold_box()
 {
   for (int k = 0; k < 3; k++) boxlo_force[k] = domain->boxlo[k];
-  for (int k = 0; k < 6; k++) h_force[k] = domain->h[k];
   for (int k = 0; k < 6; k++) h_inv_force[k] = domain->h_inv[k];
 }
 

@@ -20,6 +20,8 @@ class FixSPGOverdamped : public Fix {
   void pre_exchange() override;
   void setup(int) override;
   void setup_post_neighbor() override;
+  void setup_pre_force(int) override;
+  void pre_force(int) override;
   void initial_integrate(int) override;
   void post_integrate() override;
   void post_neighbor() override;
@@ -56,7 +58,7 @@ class FixSPGOverdamped : public Fix {
   double dt;
   int first_run;       // 1 until a run has set the velocities (kept in restart files)
   // box of the last force evaluation (shear only): the affine step maps positions from it
-  double boxlo_force[3], h_force[6], h_inv_force[6];
+  double boxlo_force[3], h_inv_force[6];
 
   // neighbor-list rebuild check that discounts the affine motion (shear only)
   int affine_check;        // keyword: 1 to use it when LAMMPS's distance check is on

@@ -5,16 +5,17 @@
 
      (I + dt M K) u = M f(x_n),    x_{n+1} = x_n + dt (u + v_stream),
 
-   with K the normal part of the elastic Hessian at x_n (PairSPG::
-   linearize()). On the stiff modes of a contact network, du/dt = -M H u,
-   the step multiplies u by 1 - dt M h / (1 + dt M k), within (-1, 1] for
-   any dt wherever 0 <= h <= k: the stiffest contacts no longer set dt,
-   only the accuracy on the slow ones does (a W-method: with any K it is
-   first order, like Euler). The tangential part of the Hessian, -(f/r)
-   (I - n n^T), is left out: it is negative, small (f/r << df/dh), and would
-   make the matrix indefinite at large dt. The affine flow stays explicit;
-   it is not stiff. The step carries no state from one step to the next, so
-   restart files need nothing more than the positions and velocities.
+   with K the normal part of the elastic Hessian at the positions of the
+   last force evaluation (PairSPG::request_contacts()). On the stiff modes
+   of a contact network, du/dt = -M H u, the step multiplies u by
+   1 - dt M h / (1 + dt M k), within (-1, 1] for any dt wherever
+   0 <= h <= k: the stiffest contacts no longer set dt, only the accuracy on
+   the slow ones does (a W-method: with any K it is first order, like
+   Euler). The tangential part of the Hessian, -(f/r) (I - n n^T), is left
+   out: it is negative, small (f/r << df/dh), and would make the matrix
+   indefinite at large dt. The affine flow stays explicit; it is not stiff.
+   The step carries no state from one step to the next beyond the
+   positions and velocities, which restart files hold.
 
    Under shear f is that of the positions before the affine step of the
    last end_of_step(); the right-hand side adds its linear change, -M K
@@ -27,11 +28,9 @@
 
    The system is solved by conjugate gradients with the 3x3 diagonal blocks
    of I + dt M K as preconditioner, to a residual of at most tolerance x
-   |M f|, from the non-affine velocity of the step before, v - v_stream(x):
-   in steady flow it changes little from step to step. It is read from the
-   velocities, which restart files hold, so a resumed run starts its first
-   solve where the uninterrupted one does. Every reduction is over all
-   processors, so all take the same number of iterations.
+   |M f|, from the non-affine velocity of the step before, v - v_stream(x).
+   Every reduction is over all processors, so all take the same number of
+   iterations.
 ------------------------------------------------------------------------- */
 
 #include "fix_spg_overdamped.h"
@@ -39,8 +38,10 @@
 #include "pair_spg.h"
 
 #include "atom.h"
+#include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "group.h"
 #include "force.h"
 #include "update.h"
 
@@ -56,7 +57,16 @@ using namespace LAMMPS_NS;
 void FixSPGOverdamped::implicit_velocity(double *u)
 {
   auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
-  pair->linearize();
+  // K from the force evaluation of the step before (pre_force()); if there was none (a run
+  // continued with 'pre no' after other commands), forces and K afresh here
+  if (pair->contacts_step() != update->ntimestep - 1) {
+    double *fall = atom->f[0];
+    for (int k = 0; k < 3 * (atom->nlocal + atom->nghost); k++) fall[k] = 0.0;
+    pair->request_contacts();
+    pair->compute(0, 0);
+    if (force->newton_pair) comm->reverse_comm();
+    hold_box();
+  }
 
   const int nlocal = atom->nlocal;
   const int n3 = 3 * nlocal;
@@ -82,16 +92,26 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     w[4] = cxz / det;
     w[5] = cxy / det;
   }
-  auto precondition = [&](const double *in, double *out) {
+  // z_i = P_i^-1 r_i; returns (r.r, r.z) summed over this processor's atoms
+  auto precondition = [&](const double *in, double *out, double *dots) {
+    double rr_local = 0.0, rz_local = 0.0;
     for (int i = 0; i < nlocal; i++) {
       const double *w = pinv + 6 * i;
       const double *x = in + 3 * i;
-      out[3 * i + 0] = w[0] * x[0] + w[5] * x[1] + w[4] * x[2];
-      out[3 * i + 1] = w[5] * x[0] + w[1] * x[1] + w[3] * x[2];
-      out[3 * i + 2] = w[4] * x[0] + w[3] * x[1] + w[2] * x[2];
+      double *y = out + 3 * i;
+      y[0] = w[0] * x[0] + w[5] * x[1] + w[4] * x[2];
+      y[1] = w[5] * x[0] + w[1] * x[1] + w[3] * x[2];
+      y[2] = w[4] * x[0] + w[3] * x[1] + w[2] * x[2];
+      rr_local += x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+      rz_local += x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
     }
+    dots[0] = rr_local;
+    dots[1] = rz_local;
   };
+  // atoms outside the group keep u = 0: their rows and columns are left out
+  const bool whole = group->count(igroup) == atom->natoms;
   auto restrict_to_group = [&](double *vec) {
+    if (whole) return;
     for (int i = 0; i < nlocal; i++)
       if (!(mask[i] & groupbit)) vec[3 * i + 0] = vec[3 * i + 1] = vec[3 * i + 2] = 0.0;
   };
@@ -99,40 +119,49 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     MPI_Allreduce(local, global, n, MPI_DOUBLE, MPI_SUM, world);
   };
 
-  // b = M f; u from the previous step's velocities; r = b - (I + a K) u
+  // u from the previous step's velocities: v - v_stream(x), v_stream = h_rate lamda + h_ratelo
   const double *x = atom->x[0];
   const double *v = atom->v[0];
-  for (int i = 0; i < nlocal; i++) {
-    double stream[3] = {0.0, 0.0, 0.0};
-    if (shear) stream_velocity(x + 3 * i, stream);
-    for (int k = 0; k < 3; k++) u[3 * i + k] = v[3 * i + k] - stream[k];
+  if (shear) {
+    const double *hr = domain->h_rate, *hrl = domain->h_ratelo, *hi = domain->h_inv;
+    const double *lo = domain->boxlo;
+    for (int i = 0; i < nlocal; i++) {
+      const double d0 = x[3 * i] - lo[0], d1 = x[3 * i + 1] - lo[1], d2 = x[3 * i + 2] - lo[2];
+      const double l0 = hi[0] * d0 + hi[5] * d1 + hi[4] * d2;
+      const double l1 = hi[1] * d1 + hi[3] * d2;
+      const double l2 = hi[2] * d2;
+      u[3 * i + 0] = v[3 * i + 0] - (hr[0] * l0 + hr[5] * l1 + hr[4] * l2 + hrl[0]);
+      u[3 * i + 1] = v[3 * i + 1] - (hr[1] * l1 + hr[3] * l2 + hrl[1]);
+      u[3 * i + 2] = v[3 * i + 2] - (hr[2] * l2 + hrl[2]);
+    }
+  } else {
+    for (int k = 0; k < n3; k++) u[k] = v[k];
   }
   restrict_to_group(u);
-  // r = K x_affine (in z) with x - x_force = D x, D = I - H_force H^-1 (upper triangular)
-  for (int k = 0; k < n3; k++) z[k] = 0.0;
+  // b = M (f - K (x - x_force)), r = b - (I + a K) u: the affine step since the forces,
+  // x - x_force = D del for every contact's separation del in the forces' box, D = H
+  // H_force^-1 - I (upper triangular; 0 without shear); one pass for K (a u + D del)
+  double dmat[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   if (shear) {
-    const double *g = h_force, *hi = domain->h_inv;
-    const double dmat[9] = {1.0 - g[0] * hi[0], -(g[0] * hi[5] + g[5] * hi[1]),
-                            -(g[0] * hi[4] + g[5] * hi[3] + g[4] * hi[2]),
-                            0.0, 1.0 - g[1] * hi[1], -(g[1] * hi[3] + g[3] * hi[2]),
-                            0.0, 0.0, 1.0 - g[2] * hi[2]};
-    pair->normal_stiffness_deformation(dmat, z);
+    const double *h = domain->h, *g = h_inv_force;
+    dmat[0] = h[0] * g[0] - 1.0;
+    dmat[1] = h[0] * g[5] + h[5] * g[1];
+    dmat[2] = h[0] * g[4] + h[5] * g[3] + h[4] * g[2];
+    dmat[4] = h[1] * g[1] - 1.0;
+    dmat[5] = h[1] * g[3] + h[3] * g[2];
+    dmat[8] = h[2] * g[2] - 1.0;
   }
-  pair->normal_stiffness_times(u, q);
+  pair->normal_stiffness_affine(u, a / mobility, dmat, q);
   double bb_local = 0.0, bb;
   for (int k = 0; k < n3; k++) {
-    const double b = mobility * (f[k] - z[k]);
+    const double b = mobility * f[k];
     bb_local += b * b;
-    r[k] = b - u[k] - a * q[k];
+    r[k] = b - u[k] - mobility * q[k];
   }
   restrict_to_group(r);
   sums(&bb_local, &bb, 1);
-  precondition(r, z);
-  double local[2] = {0.0, 0.0}, global[2];
-  for (int k = 0; k < n3; k++) {
-    local[0] += r[k] * r[k];
-    local[1] += r[k] * z[k];
-  }
+  double local[2], global[2];
+  precondition(r, z, local);
   sums(local, global, 2);
   const double target = cg_tol * cg_tol * bb;
   double rr = global[0], rz = global[1];
@@ -148,9 +177,9 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     it++;
     // q = (I + a K) p
     pair->normal_stiffness_times(p, q);
-    double pq_local = 0.0, pq;
     for (int k = 0; k < n3; k++) q[k] = p[k] + a * q[k];
     restrict_to_group(q);
+    double pq_local = 0.0, pq;
     for (int k = 0; k < n3; k++) pq_local += p[k] * q[k];
     sums(&pq_local, &pq, 1);
     const double alpha = rz / pq;
@@ -158,12 +187,7 @@ void FixSPGOverdamped::implicit_velocity(double *u)
       u[k] += alpha * p[k];
       r[k] -= alpha * q[k];
     }
-    precondition(r, z);
-    local[0] = local[1] = 0.0;
-    for (int k = 0; k < n3; k++) {
-      local[0] += r[k] * r[k];
-      local[1] += r[k] * z[k];
-    }
+    precondition(r, z, local);
     sums(local, global, 2);
     rr = global[0];
     const double beta = global[1] / rz;

@@ -52,6 +52,10 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   nmax_lz = 0;
   kblock = nullptr;
   nmax_kblock = 0;
+  kc_remote = 0;
+  store_contacts = 0;
+  kc_step = -1;
+  ghost_target_build = -1;
 
   // extra quantities for compute pair: number of contacts, sum of overlaps
   nextra = 2;
@@ -83,13 +87,18 @@ void PairSPG::compute(int eflag, int vflag)
 
   const int near = (ehd || mu > 0.0) ? 1 : 0;
 
+  // (the implicit step refuses the near-field drag: no near-field kernel stores contacts)
+  const int store = store_contacts && !near;
+  store_contacts = 0;
   SPG::with_law(law, [&](auto L) {
     constexpr int LAW = decltype(L)::value;
     if (evflag) {
       if (near) eval<LAW, 1, 1>();
+      else if (store) eval<LAW, 0, 1, 1>();
       else eval<LAW, 0, 1>();
     } else {
       if (near) eval<LAW, 1, 0>();
+      else if (store) eval<LAW, 0, 0, 1>();
       else eval<LAW, 0, 0>();
     }
   });
@@ -98,10 +107,11 @@ void PairSPG::compute(int eflag, int vflag)
 }
 
 /* ----------------------------------------------------------------------
-   LAW: force law, NEAR: near-field drag on, EVFLAG: tally energy/virial
+   LAW: force law, NEAR: near-field drag on, EVFLAG: tally energy/virial,
+   STORE: store the contacts of the normal stiffness K (implicit step)
 ------------------------------------------------------------------------- */
 
-template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
+template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
 {
   // flat views of the per-atom arrays (LAMMPS stores them contiguously)
   const double *const x = atom->x[0];
@@ -114,6 +124,8 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
   const double etae = eta * estar;
   const double n = nexp;
   double ncontact = 0.0, sumeps = 0.0;
+  int remote = 0;
+  if (STORE) begin_contacts();
 
   const int inum = list->inum;
   const int *ilist = list->ilist;
@@ -174,6 +186,11 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
       double fx = delx * fpair;
       double fy = dely * fpair;
       double fz = delz * fpair;
+      if (STORE) {
+        const double del[3] = {delx, dely, delz};
+        add_contact(i, j, del, pref * rc * SPG::dphi<LAW>(eps, n) * rinv * rinv, nlocal, newton,
+                    remote);
+      }
 
       if (NEAR && slide) {
         const double vt = st * rinv * rinv;    // |u_par|
@@ -222,6 +239,7 @@ template <int LAW, int NEAR, int EVFLAG> void PairSPG::eval()
     pvector[0] = ncontact;
     pvector[1] = sumeps;
   }
+  if (STORE) end_contacts(remote);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -442,6 +460,6 @@ void PairSPG::write_data_all(FILE *fp)
 double PairSPG::memory_usage()
 {
   return Pair::memory_usage() +
-      (double) (nmax_stiff + 6 * nmax_lz + 6 * nmax_kblock + kc_del.size()) * sizeof(double) +
-      (double) (kc_i.size() + kc_j.size()) * sizeof(int);
+      (double) (nmax_stiff + 6 * nmax_lz + 6 * nmax_kblock) * sizeof(double) +
+      (double) kc.capacity() * sizeof(NormalContact);
 }

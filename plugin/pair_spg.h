@@ -7,6 +7,8 @@
 
 #include "pair.h"
 
+#include "atom.h"
+
 #include <vector>
 
 namespace LAMMPS_NS {
@@ -52,16 +54,20 @@ class PairSPG : public Pair {
   // The normal part of the elastic Hessian, K = sum over contacts of (df/dh) n n^T, for the
   // linearly implicit step of fix spg/overdamped. K is positive semi-definite: the tangential
   // part -(f/r) (I - n n^T), negative, is left out, so the step's matrix I + dt M K stays
-  // definite. linearize() stores the contacts of the current positions (owned and ghost
-  // atoms must agree, as after a force evaluation) and the 3x3 diagonal blocks of K.
+  // definite. After request_contacts() the next compute() stores K's contacts and 3x3
+  // diagonal blocks at the positions of its forces (at the cost of one dphi per contact);
+  // linearize() stores them at the current positions (owned and ghost atoms must agree).
+  void request_contacts() { store_contacts = 1; }
+  bigint contacts_step() const { return kc_step; }    // time step they were stored at
   void linearize();
   // diagonal block of owned atom i: xx yy zz yz xz xy
   const double *normal_block(int i) const { return kblock + 6 * i; }
-  // w = K v on the owned atoms (3 values each), with the contacts of the last linearize()
+  // w = K v on the owned atoms (3 values each), with the contacts last stored
   void normal_stiffness_times(const double *v, double *w);
-  // w = K u on the owned atoms for the displacements u = D x of a homogeneous deformation
-  // (D a 3x3 matrix, row-major): relative displacements D (x_i - x_j), images included
-  void normal_stiffness_deformation(const double *dmat, double *w);
+  // w = K (a v + D x) on the owned atoms, D x the displacements of a homogeneous deformation
+  // (D a 3x3 matrix, row-major) from the positions of the stored contacts: relative
+  // displacements a (v_i - v_j) + D (x_i - x_j), images included
+  void normal_stiffness_affine(const double *v, double a, const double *dmat, double *w);
   // mean over the owned atoms with contacts (all processors) of tr K_ii = sum_j df/dh
   double mean_normal_stiffness();
 
@@ -78,18 +84,48 @@ class PairSPG : public Pair {
   double *lz_v, *lz_w;    // Lanczos vectors (owned + ghost, 3 per atom)
   int nmax_lz;
   int comm_mode;          // what the pack/unpack functions move: COMM_STIFF, COMM_VEC, COMM_BLOCK
-  // contacts of linearize(): atoms i, j, del = x_i - x_j and (df/dh) / r^2, so that
-  // K_ij = -(df/dh) n n^T = -c del del^T (4 values per contact)
-  std::vector<int> kc_i, kc_j;
-  std::vector<double> kc_del;
+  // contacts of K: atoms i, j, del = x_i - x_j and k = (df/dh) / r^2, so that K_ij =
+  // -(df/dh) n n^T = -k del del^T. A ghost j whose owner is local is replaced by its owner;
+  // j is stored as ~j where only i takes the contribution (newton off, j a ghost: its
+  // owner's processor adds its own).
+  struct NormalContact {
+    int i, j;
+    double del[3], k;
+  };
+  std::vector<NormalContact> kc;
+  int kc_remote;         // 1 if a contact on any processor has a ghost of another one
+  int store_contacts;    // 1: the next compute() stores the contacts of K
+  bigint kc_step;        // time step of the stored contacts
+  std::vector<int> ghost_target;    // per ghost: its owner if local, else itself
+  bigint ghost_target_build;        // neighbor-list build they belong to
   double *kblock;    // diagonal blocks of K (owned + ghost, 6 per atom)
   int nmax_kblock;
 
-  template <int LAW, int NEAR, int EVFLAG> void eval();
+  template <int LAW, int NEAR, int EVFLAG, int STORE = 0> void eval();
+  void begin_contacts();
+  void end_contacts(int remote);
+  // one contact of K (see NormalContact); remote becomes 1 for a ghost of another processor
+  inline void add_contact(int i, int j, const double *del, double k, int nlocal, int newton,
+                          int &remote)
+  {
+    int target = j;
+    if (j >= nlocal) {
+      target = ghost_target[j - nlocal];
+      if (target >= nlocal) remote = 1;
+    }
+    const bool to_j = newton || j < nlocal;
+    const double b[6] = {k * del[0] * del[0], k * del[1] * del[1], k * del[2] * del[2],
+                         k * del[1] * del[2], k * del[0] * del[2], k * del[0] * del[1]};
+    for (int m = 0; m < 6; m++) kblock[6 * i + m] += b[m];
+    if (to_j)
+      for (int m = 0; m < 6; m++) kblock[6 * target + m] += b[m];
+    kc.push_back({i, to_j ? target : ~target, {del[0], del[1], del[2]}, k});
+  }
   template <class F> void each_contact(F &&);
   template <int LAW> double stiffness_sum_law();
   template <int LAW> void hessian_times(const double *, double *);
   template <class U> void each_normal_block(U &&, double *);
+  const double *with_ghost_values(const double *);
   void hessian_apply(const double *, double *);
   void allocate();
 };

@@ -19,6 +19,8 @@
 #include "force.h"
 #include "memory.h"
 #include "neigh_list.h"
+#include "neighbor.h"
+#include "update.h"
 
 #include <algorithm>
 #include <cmath>
@@ -139,14 +141,16 @@ template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
 }
 
 /* ----------------------------------------------------------------------
-   normal stiffness K at the current positions: per contact del and
-   c = (df/dh) / r^2 (K's off-diagonal block is -c del del^T), per atom the
-   block sum_j c del del^T
+   the contacts of the normal stiffness K: per contact del and k = (df/dh) /
+   r^2 (K's off-diagonal block is -k del del^T), per atom the block
+   sum_j k del del^T. Stored by compute() (keep_contacts(1)) or by
+   linearize() at the current positions.
 ------------------------------------------------------------------------- */
 
-void PairSPG::linearize()
+void PairSPG::begin_contacts()
 {
-  if (!list) error->all(FLERR, "Pair spg: stiffness requested before the neighbor list exists");
+  if (!atom->map_style)
+    error->all(FLERR, "Pair spg: the implicit step needs an atom map (atom_modify map array or hash)");
   const int nall = atom->nlocal + atom->nghost;
   if (nall > nmax_kblock) {
     memory->destroy(kblock);
@@ -154,30 +158,24 @@ void PairSPG::linearize()
     memory->create(kblock, 6 * nmax_kblock, "pair:kblock");
   }
   for (int i = 0; i < 6 * nall; i++) kblock[i] = 0.0;
-  kc_i.clear();
-  kc_j.clear();
-  kc_del.clear();
+  kc.clear();
+  // ghosts change only when the lists are rebuilt (atom->map is valid then)
+  if (ghost_target_build != neighbor->lastcall) {
+    const int nlocal = atom->nlocal;
+    ghost_target.resize(atom->nghost);
+    for (int g = 0; g < atom->nghost; g++) {
+      const int owner = atom->map(atom->tag[nlocal + g]);
+      ghost_target[g] = (owner >= 0 && owner < nlocal) ? owner : nlocal + g;
+    }
+    ghost_target_build = neighbor->lastcall;
+  }
+}
 
-  const int nlocal = atom->nlocal;
-  const int newton = force->newton_pair;
-  const double pref = 4.0 / 3.0 * estar;
-  SPG::with_law(law, [&](auto L) {
-    constexpr int LAW = decltype(L)::value;
-    each_contact([&](int i, int j, const double *del, const SPG::Contact &c) {
-      const double k = pref * c.rc * SPG::dphi<LAW>(c.eps, nexp) / (c.r * c.r);
-      const double b[6] = {k * del[0] * del[0], k * del[1] * del[1], k * del[2] * del[2],
-                           k * del[1] * del[2], k * del[0] * del[2], k * del[0] * del[1]};
-      for (int m = 0; m < 6; m++) kblock[6 * i + m] += b[m];
-      if (newton || j < nlocal)
-        for (int m = 0; m < 6; m++) kblock[6 * j + m] += b[m];
-      kc_i.push_back(i);
-      kc_j.push_back(j);
-      kc_del.insert(kc_del.end(), {del[0], del[1], del[2], k});
-    });
-  });
+void PairSPG::end_contacts(int remote)
+{
+  MPI_Allreduce(&remote, &kc_remote, 1, MPI_INT, MPI_MAX, world);
   comm_mode = COMM_BLOCK;
-  if (newton) comm->reverse_comm(this, 6);
-
+  if (force->newton_pair && kc_remote) comm->reverse_comm(this, 6);
   if (atom->nmax > nmax_lz) {
     memory->destroy(lz_v);
     memory->destroy(lz_w);
@@ -185,6 +183,25 @@ void PairSPG::linearize()
     memory->create(lz_v, 3 * nmax_lz, "pair:lz_v");
     memory->create(lz_w, 3 * nmax_lz, "pair:lz_w");
   }
+  kc_step = update->ntimestep;
+}
+
+void PairSPG::linearize()
+{
+  if (!list) error->all(FLERR, "Pair spg: stiffness requested before the neighbor list exists");
+  begin_contacts();
+  int remote = 0;
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_pair;
+  const double pref = 4.0 / 3.0 * estar;
+  SPG::with_law(law, [&](auto L) {
+    constexpr int LAW = decltype(L)::value;
+    each_contact([&](int i, int j, const double *del, const SPG::Contact &c) {
+      add_contact(i, j, del, pref * c.rc * SPG::dphi<LAW>(c.eps, nexp) / (c.r * c.r), nlocal,
+                  newton, remote);
+    });
+  });
+  end_contacts(remote);
 }
 
 /* ----------------------------------------------------------------------
@@ -197,36 +214,46 @@ template <class U> void PairSPG::each_normal_block(U &&relative, double *w)
 {
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
-  for (int i = 0; i < 3 * nall; i++) lz_w[i] = 0.0;
-  const int newton = force->newton_pair;
-  const int ncontact = kc_i.size();
-  const double *d = kc_del.data();
-  for (int c = 0; c < ncontact; c++, d += 4) {
-    const int i = kc_i[c], j = kc_j[c];
+  // without ghosts of other processors the result goes straight into w
+  double *const out = kc_remote ? lz_w : w;
+  const int nw = kc_remote ? nall : nlocal;
+  for (int i = 0; i < 3 * nw; i++) out[i] = 0.0;
+  for (const NormalContact &c : kc) {
+    const int i = c.i;
+    const bool to_j = c.j >= 0;
+    const int j = to_j ? c.j : ~c.j;
+    const double *d = c.del;
     double u[3];
     relative(i, j, d, u);
-    const double s = d[3] * (d[0] * u[0] + d[1] * u[1] + d[2] * u[2]);
-    lz_w[3 * i + 0] += s * d[0];
-    lz_w[3 * i + 1] += s * d[1];
-    lz_w[3 * i + 2] += s * d[2];
-    if (newton || j < nlocal) {
-      lz_w[3 * j + 0] -= s * d[0];
-      lz_w[3 * j + 1] -= s * d[1];
-      lz_w[3 * j + 2] -= s * d[2];
+    const double s = c.k * (d[0] * u[0] + d[1] * u[1] + d[2] * u[2]);
+    out[3 * i + 0] += s * d[0];
+    out[3 * i + 1] += s * d[1];
+    out[3 * i + 2] += s * d[2];
+    if (to_j) {
+      out[3 * j + 0] -= s * d[0];
+      out[3 * j + 1] -= s * d[1];
+      out[3 * j + 2] -= s * d[2];
     }
   }
+  if (!kc_remote) return;
   comm_mode = COMM_VEC;
-  if (newton) comm->reverse_comm(this, 3);
+  if (force->newton_pair) comm->reverse_comm(this, 3);
   for (int i = 0; i < 3 * nlocal; i++) w[i] = lz_w[i];
+}
+
+const double *PairSPG::with_ghost_values(const double *v)
+{
+  // ghosts of other processors get their owners' values (the others are mapped to them)
+  if (!kc_remote) return v;
+  for (int i = 0; i < 3 * atom->nlocal; i++) lz_v[i] = v[i];
+  comm_mode = COMM_VEC;
+  comm->forward_comm(this, 3);
+  return lz_v;
 }
 
 void PairSPG::normal_stiffness_times(const double *v, double *w)
 {
-  const int nlocal = atom->nlocal;
-  for (int i = 0; i < 3 * nlocal; i++) lz_v[i] = v[i];
-  comm_mode = COMM_VEC;
-  comm->forward_comm(this, 3);
-  const double *vv = lz_v;
+  const double *vv = with_ghost_values(v);
   each_normal_block(
       [vv](int i, int j, const double *, double *u) {
         for (int k = 0; k < 3; k++) u[k] = vv[3 * i + k] - vv[3 * j + k];
@@ -234,12 +261,14 @@ void PairSPG::normal_stiffness_times(const double *v, double *w)
       w);
 }
 
-void PairSPG::normal_stiffness_deformation(const double *dmat, double *w)
+void PairSPG::normal_stiffness_affine(const double *v, double a, const double *dmat, double *w)
 {
+  const double *vv = with_ghost_values(v);
   each_normal_block(
-      [dmat](int, int, const double *del, double *u) {
+      [vv, a, dmat](int i, int j, const double *del, double *u) {
         for (int k = 0; k < 3; k++)
-          u[k] = dmat[3 * k + 0] * del[0] + dmat[3 * k + 1] * del[1] + dmat[3 * k + 2] * del[2];
+          u[k] = a * (vv[3 * i + k] - vv[3 * j + k]) + dmat[3 * k + 0] * del[0] +
+              dmat[3 * k + 1] * del[1] + dmat[3 * k + 2] * del[2];
       },
       w);
 }
