@@ -4,7 +4,9 @@ Each estimate uses the stiffness of the job's own start configuration: the stabi
 dt_stable = 2 / (M lambda_max) of the overdamped scheme, which fix spg/overdamped estimates
 (Lanczos) and the statics (for the packings) and every shear run (for its end state) record.
 A shear run takes its time step from that same bound, dt = min(dt_safety dt_stable,
-strain_step_max / gdot), so its step count to strain_max is known before it starts; a
+strain_step_max / gdot), or with the implicit integrator from the modulus, dt =
+min(dt_implicit eta_s / G, strain_step_max / gdot), so its step count to strain_max is known
+before it starts; a
 quasi-static run's relaxations take a number of iterations per strain step that follows the
 contrast between the softest and stiffest response, G dt_stable (fitted on the default
 campaign). The constants are one-core seconds of the default campaign (N = 200); at larger N
@@ -31,6 +33,9 @@ START_SECONDS = 1.0
 #: drag (default campaign, N = 200: medians 1.5e-7 and 2.0e-7; N = 10,000: 1.1e-7).
 SHEAR_PARTICLE_STEP = 1.5e-7
 SHEAR_PARTICLE_STEP_NEARFIELD = 2.1e-7
+#: The same for the implicit integrator, whose steps solve a linear system by CG
+#: (bench/bench_integrator.out, N = 200).
+SHEAR_PARTICLE_STEP_IMPLICIT = 1.5e-6
 #: One-core seconds per particle and relaxation iteration of a quasi-static run (0.9-1.6e-7).
 QS_PARTICLE_ITERATION = 1.2e-7
 #: Relaxation iterations per quasi-static step: A (G dt_stable)^-B at fphi = 1 and N = 200
@@ -41,18 +46,21 @@ QS_ITERATIONS_N_EXPONENT = 1.0 / 3.0
 QS_ITERATIONS_N_REF = 200
 
 
-def shear_time_step(dt_stable: float, dt_safety: float, strain_step_max: float,
+def shear_time_step(scale: float, factor: float, strain_step_max: float,
                     rate_estar: float) -> float:
-    """The time step a shear run takes (in.shear): min(dt_safety dt_stable, strain_step_max /
-    gdot), in eta_s/E*."""
-    return min(dt_safety * dt_stable, strain_step_max / rate_estar)
+    """The time step a shear run takes (in.shear): min(factor scale, strain_step_max / gdot),
+    in eta_s/E*, with the integrator's scale (f_ID) and factor (dt_safety or dt_implicit)."""
+    return min(factor * scale, strain_step_max / rate_estar)
 
 
 def shear_seconds(n_particles: int, strain: float, rate_estar: float, dt: float,
-                  nearfield: bool) -> float:
+                  nearfield: bool, integrator: str = "euler") -> float:
     """Expected one-core wall seconds of a shear run of ``strain`` strain units."""
     steps = math.ceil(strain / (rate_estar * dt))
-    cost = SHEAR_PARTICLE_STEP_NEARFIELD if nearfield else SHEAR_PARTICLE_STEP
+    if integrator == "implicit":
+        cost = SHEAR_PARTICLE_STEP_IMPLICIT
+    else:
+        cost = SHEAR_PARTICLE_STEP_NEARFIELD if nearfield else SHEAR_PARTICLE_STEP
     return START_SECONDS + steps * n_particles * cost
 
 
@@ -117,24 +125,31 @@ def end_stability(timeseries: str | Path) -> float:
 
 
 def shear_job_time_step(config: Mapping[str, Any], rate_estar: float, seed: int,
-                        modulus_file: str | Path, previous: str | Path | None = None) -> float:
-    """The time step a shear run of the campaign ``config`` will take: from the bound of its
-    start state, the end state of the previous (higher) rate's run ``previous`` or the packing
-    of ``seed`` (its statics in ``modulus_file``)."""
+                        modulus_file: str | Path, previous: str | Path | None = None,
+                        integrator: str = "euler") -> float:
+    """The time step a shear run of the campaign ``config`` will take with ``integrator``:
+    euler, from the stability bound of its start state, the end state of the previous (higher)
+    rate's run ``previous`` or the packing of ``seed`` (its statics in ``modulus_file``);
+    implicit, from the modulus G of ``modulus_file``."""
     shear = config["shear"]
+    if integrator == "implicit":
+        modulus = json.loads(Path(modulus_file).read_text())["G"]
+        return shear_time_step(1.0 / modulus, shear["dt_implicit"], shear["strain_step_max"],
+                               rate_estar)
     if previous is not None:
-        dt_stable = end_stability(previous)
+        scale = end_stability(previous)
     else:
-        dt_stable = packing_stability(modulus_file, seed) / shear["fphi"]
-    return shear_time_step(dt_stable, shear["dt_safety"], shear["strain_step_max"], rate_estar)
+        scale = packing_stability(modulus_file, seed) / shear["fphi"]
+    return shear_time_step(scale, shear["dt_safety"], shear["strain_step_max"], rate_estar)
 
 
 def shear_job_seconds(config: Mapping[str, Any], rate_estar: float, nearfield: str, seed: int,
-                      modulus_file: str | Path, previous: str | Path | None = None) -> float:
+                      modulus_file: str | Path, previous: str | Path | None = None,
+                      integrator: str = "euler") -> float:
     """Expected one-core seconds of a shear run of the campaign to its strain_max."""
-    dt = shear_job_time_step(config, rate_estar, seed, modulus_file, previous)
+    dt = shear_job_time_step(config, rate_estar, seed, modulus_file, previous, integrator)
     return shear_seconds(config["n_particles"], config["shear"]["strain_max"], rate_estar, dt,
-                         nearfield=nearfield != "none")
+                         nearfield=nearfield != "none", integrator=integrator)
 
 
 def quasistatic_job_seconds(config: Mapping[str, Any], seed: int,

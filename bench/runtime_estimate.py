@@ -48,6 +48,7 @@ def shear_rows(config: dict, results: Path) -> list[dict]:
         with h5py.File(h5, "r") as handle:
             rate_estar = float(handle.attrs["rate_Estar"])
             dt = float(handle.attrs["dt"])
+            integrator = str(handle.attrs.get("integrator", "euler"))
         rate = parts[f"rate_{units}"]
         i = rates.index(rate)
         previous = None
@@ -56,8 +57,9 @@ def shear_rows(config: dict, results: Path) -> list[dict]:
         modulus = statics_file(results, parts)
         seed = int(parts["seed"])
         estimate = runtime.shear_job_seconds(config, rate_estar, parts["nearfield"], seed,
-                                             modulus, previous)
-        dt_estimate = runtime.shear_job_time_step(config, rate_estar, seed, modulus, previous)
+                                             modulus, previous, integrator)
+        dt_estimate = runtime.shear_job_time_step(config, rate_estar, seed, modulus, previous,
+                                                  integrator)
         rows.append({"stage": "shear", "law": parts["law"], "phi": parts["phi"],
                      "estimate_s": estimate, "wall_s": wall_seconds(results, run),
                      "dt_ratio": dt / dt_estimate})

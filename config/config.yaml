@@ -47,7 +47,12 @@ shear:
   strain_window: null        # null: window from the detected transient; 3: the last 3 strain units
   strain_sample: 0.02        # strain between two stress samples
   strain_restart: 0.5        # strain between checkpoints and stop-rule checks
-  dt_safety: 0.5             # time step / stability bound of the contacts
+  integrator: euler          # forward Euler (MODEL.md), or implicit: linearly implicit Euler
+  law_integrator:            # per law, over `integrator`: the stiff laws, whose Euler step is
+    power5: implicit         # set by the stiffness of the contact network, not by accuracy
+    piecewise: implicit      # (bench/bench_integrator.out)
+  dt_safety: 0.5             # euler: time step / stability bound of the contacts
+  dt_implicit: 5             # implicit: G dt / eta_s, the time step in units of eta_s/G
   strain_step_max: 1.0e-3    # and at most this strain per step
   fphi: 0.01                 # hindered-settling factor of the far-field drag
   chain_rates: true          # each rate starts from the end of the next higher one

@@ -47,7 +47,12 @@ shear:
   strain_window: null
   strain_sample: 0.05
   strain_restart: 5.0
-  dt_safety: 0.5
+  integrator: euler          # forward Euler (MODEL.md), or implicit: linearly implicit Euler
+  law_integrator:            # per law, over `integrator` (bench/bench_integrator.out)
+    power5: implicit
+    piecewise: implicit
+  dt_safety: 0.5             # euler: time step / stability bound of the contacts
+  dt_implicit: 5             # implicit: G dt / eta_s, the time step in units of eta_s/G
   strain_step_max: 1.0e-3
   fphi: 0.01
   chain_rates: true

@@ -11,7 +11,8 @@ from analysis import runtime
 
 CONFIG = {
     "n_particles": 200,
-    "shear": {"fphi": 0.01, "dt_safety": 0.5, "strain_step_max": 1e-3, "strain_max": 5.0},
+    "shear": {"fphi": 0.01, "dt_safety": 0.5, "dt_implicit": 5.0, "strain_step_max": 1e-3,
+              "strain_max": 5.0},
     "quasistatic": {"strain_max": 3.0, "dgamma": 1e-3},
 }
 
@@ -38,6 +39,20 @@ def test_start_stability_of_a_packing_and_of_a_previous_run(modulus_file, tmp_pa
     with h5py.File(previous, "w") as handle:
         handle.attrs["dt_stable_end"] = 3.0
     assert runtime.shear_job_time_step(CONFIG, 1e-6, 2, modulus_file, previous) == 1.5
+
+
+def test_implicit_time_step_is_a_multiple_of_eta_s_over_G(modulus_file, tmp_path):
+    # G dt / eta_s = dt_implicit, from the modulus alone (no stability bound), or the cap
+    assert runtime.shear_job_time_step(CONFIG, 1e-6, 2, modulus_file, integrator="implicit") \
+        == pytest.approx(5.0 / 0.02)
+    assert runtime.shear_job_time_step(CONFIG, 1e-2, 2, modulus_file, integrator="implicit") \
+        == pytest.approx(1e-3 / 1e-2)
+    # and the implicit step's cost per particle-step, with its CG iterations
+    euler = runtime.shear_seconds(200, 5.0, 1e-6, 250.0, nearfield=False)
+    implicit = runtime.shear_seconds(200, 5.0, 1e-6, 250.0, nearfield=False, integrator="implicit")
+    assert implicit - runtime.START_SECONDS == pytest.approx(
+        (euler - runtime.START_SECONDS) * runtime.SHEAR_PARTICLE_STEP_IMPLICIT
+        / runtime.SHEAR_PARTICLE_STEP)
 
 
 def test_missing_stability_names_the_file_and_the_remedy(tmp_path):

@@ -1,4 +1,5 @@
-"""Resumed shear runs repeat the uninterrupted ones, with near-field drag, on 1 and 2 ranks.
+"""Resumed shear runs repeat the uninterrupted ones, with near-field drag or the implicit
+integrator, on 1 and 2 ranks.
 
 Each run is a real ``python -m analysis.launcher shear`` job (real LAMMPS with the plugin):
 the piecewise law at phi = 0.80, eta_s gdot/E* = 1e-3, with the near-field drag of EHD
@@ -7,7 +8,9 @@ killed run and its resumption must give the uninterrupted run's stress series: t
 near-field drag of the first step after the resume is that of the previous step's
 velocities, kept in the restart file (fix spg/overdamped's restart state). Before that
 state was kept the resumed series differed by 4e-6 (EHD) and 2e-3 (mu) of the largest
-stress; the tolerance is 1e-12 of it, over the half strain unit after the resume.
+stress; the tolerance is 1e-12 of it, over the half strain unit after the resume. The
+implicit integrator (no near-field drag) starts each linear solve from the velocities of the
+step before, which the restart file holds too.
 
 Damaged checkpoints (the newest truncated, every one emptied) are passed over before LAMMPS
 starts: the run resumes from the one before, or starts afresh, says so in its log, and
@@ -34,7 +37,13 @@ pytestmark = pytest.mark.slow
 
 INPUTS = repo_root() / "lammps_inputs"
 STRESSES = ["sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy", "sigma_xz", "sigma_yz"]
-NEARFIELD = {"ehd": "ehd yes", "mu": "mu 0.1"}
+NEARFIELD = {"ehd": "ehd yes", "mu": "mu 0.1", "implicit": ""}
+#: The implicit runs' step, G dt / eta_s = 5 with this G (E*): dt = 10, about twice the
+#: stability bound of forward Euler in this packing, capped by a strain per step of 1e-2.
+IMPLICIT = ["--var", "integrator", "implicit", "--var", "dt_factor", "5",
+            "--var", "modulus", "0.5", "--var", "strain_step_max", "1e-2"]
+EULER = ["--var", "integrator", "euler", "--var", "dt_factor", "0.5", "--var", "modulus", "0",
+         "--var", "strain_step_max", "2e-5"]
 CHUNK = 0.1  # strain between checkpoints
 STRAIN_MAX = 0.8
 RTOL = 1e-12  # of the largest stress of the run
@@ -52,9 +61,8 @@ def command(datafile: Path, outdir: Path, nearfield: str, ranks: int) -> list[st
         "--var", "data_in", str(datafile), "--var", "law", "piecewise",
         "--var", "nearfield", NEARFIELD[nearfield], "--var", "ghost_velocity", "yes",
         "--var", "rate", "1e-3", "--var", "strain_sample", "0.002",
-        "--var", "strain_restart", str(CHUNK), "--var", "dt_safety", "0.5",
-        "--var", "strain_step_max", "2e-5", "--var", "fphi", "0.01",
-        "--var", "outdir", str(outdir),
+        "--var", "strain_restart", str(CHUNK), *(IMPLICIT if nearfield == "implicit" else EULER),
+        "--var", "fphi", "0.01", "--var", "outdir", str(outdir),
     ]
 
 
@@ -122,8 +130,8 @@ def straight(start, tmp_path_factory):
 
 
 @pytest.mark.parametrize("ranks", [1, 2])
-@pytest.mark.parametrize("nearfield", ["ehd", "mu"])
-def test_resumed_nearfield_run_repeats_the_uninterrupted_one(start, straight, tmp_path,
+@pytest.mark.parametrize("nearfield", ["ehd", "mu", "implicit"])
+def test_resumed_shear_run_repeats_the_uninterrupted_one(start, straight, tmp_path,
                                                              nearfield, ranks):
     outdir = tmp_path / "run"
     args = command(start, outdir, nearfield, ranks)

@@ -35,7 +35,10 @@ shear:
   strain_window: null
   strain_sample: 0.02
   strain_restart: 0.5
+  integrator: euler
+  law_integrator: {piecewise: implicit}
   dt_safety: 0.5
+  dt_implicit: 5
   strain_step_max: 1.0e-3
   fphi: 0.01
   chain_rates: true

@@ -204,9 +204,14 @@ def test_runtime_estimates_take_the_time_step_of_each_run(campaign: Path):
         previous = None
         if i > 0:
             previous = h5.parents[2] / f"rate_G~{rates[i - 1]}" / h5.parent.name / "stress.h5"
+        # the plain piecewise runs take the implicit step (shear.law_integrator), the
+        # near-field ones forward Euler
+        expected = "implicit" if (law, attrs["nearfield"]) == ("piecewise", "none") else "euler"
+        assert attrs["integrator"] == expected, h5
         estimated = runtime.shear_job_time_step(
             config, attrs["rate_Estar"], attrs["seed"],
-            results / "statics" / f"law~{law}" / f"phi~{phi}" / "modulus.json", previous)
+            results / "statics" / f"law~{law}" / f"phi~{phi}" / "modulus.json", previous,
+            attrs["integrator"])
         # the same bound, Lanczos's top Ritz value plus its residual, from another start
         # vector (write_data and read_data reorder the atoms): up to 12% apart at N = 64,
         # where a Hertz constant was 17-33x off for the stiff laws

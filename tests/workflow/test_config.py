@@ -105,6 +105,14 @@ BAD = {
     ),
     "unknown_relaxation": (_set("quasistatic", relax="bfgs"),
                            ["relax", "'bfgs' is not one of", "fire", "cg", "overdamped"]),
+    "unknown_integrator": (_set("shear", integrator="rk4"),
+                           ["integrator", "'rk4' is not one of", "euler", "implicit"]),
+    "law_integrator_for_a_law_not_run": (
+        _set("shear", law_integrator={"power3": "implicit"}),
+        ["shear.law_integrator", "power3", "not in 'laws'"],
+    ),
+    "implicit_step_too_large": (_set("shear", dt_implicit=50),
+                                ["dt_implicit", "50", "greater than the maximum of 10.0"]),
     "nearfield_phi_not_in_phi": (
         lambda c: {**c, "nearfield": {**c["nearfield"], "ehd_phi": [0.80]}},
         ["nearfield.ehd_phi", "0.8", "not in 'phi'"],

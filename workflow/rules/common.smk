@@ -29,11 +29,12 @@ def check_config(cfg):
                 f"config key 'nearfield.{key}' has phi {extra} not in 'phi' {sorted(phis)}"
             )
     sh = cfg["shear"]
-    unknown = sorted(set(sh["law_rates"]) - set(cfg["laws"]))
-    if unknown:
-        raise ValueError(
-            f"config key 'shear.law_rates' names laws {unknown} not in 'laws' {cfg['laws']}"
-        )
+    for key in ("law_rates", "law_integrator"):
+        unknown = sorted(set(sh[key]) - set(cfg["laws"]))
+        if unknown:
+            raise ValueError(
+                f"config key 'shear.{key}' names laws {unknown} not in 'laws' {cfg['laws']}"
+            )
     for section in ("shear", "quasistatic"):
         stop = cfg[section]
         if stop["strain_steady_min"] > stop["strain_max"]:
@@ -254,20 +255,39 @@ def shear_inputs(wildcards):
     return inputs
 
 
+def modulus_of(wildcards, input, needed_for):
+    """The modulus G (E*) of a run's (law, phi), from its statics."""
+    with open(input.modulus) as handle:
+        modulus = json.load(handle)["G"]
+    if not modulus > 0:
+        raise ValueError(
+            f"the modulus G of law={wildcards.law} phi={wildcards.phi} is {modulus} "
+            f"({input.modulus}): every stretch axis of every seed rearranged plastically, "
+            f"so {needed_for} cannot be set; use smaller statics.ddelta"
+        )
+    return modulus
+
+
 def rate_estar(wildcards, input):
     """The applied rate eta_s*gdot/E* of a run (needs the modulus for rates in units of G)."""
     rate = float(wildcards.rate)
     if RATE_UNITS == "G":
-        with open(input.modulus) as handle:
-            modulus = json.load(handle)["G"]
-        if not modulus > 0:
-            raise ValueError(
-                f"the modulus G of law={wildcards.law} phi={wildcards.phi} is {modulus} "
-                f"({input.modulus}): every stretch axis of every seed rearranged plastically, "
-                "so the rates in units of G cannot be set; use smaller statics.ddelta"
-            )
-        rate *= modulus
+        rate *= modulus_of(wildcards, input, "the rates in units of G")
     return format(rate, ".10g")
+
+
+def integrator(wildcards):
+    """The time integrator of a shear run: its law's (shear.law_integrator, else
+    shear.integrator); forward Euler with a near-field drag, which the implicit one refuses."""
+    if wildcards.nearfield != "none":
+        return "euler"
+    return SHEAR["law_integrator"].get(wildcards.law, SHEAR["integrator"])
+
+
+def step_factor(wildcards):
+    """The time step of a shear run: dt_safety, the fraction of the stability bound (euler),
+    or dt_implicit, G dt / eta_s (implicit)."""
+    return SHEAR["dt_implicit"] if integrator(wildcards) == "implicit" else SHEAR["dt_safety"]
 
 
 def ghost_velocity(wildcards):
@@ -301,7 +321,7 @@ def shear_seconds(wildcards, input):
     state (the end of the next higher rate, or the packing)."""
     return runtime.shear_job_seconds(
         config, float(rate_estar(wildcards, input)), wildcards.nearfield, int(wildcards.seed),
-        input.modulus, input.get("previous"),
+        input.modulus, input.get("previous"), integrator=integrator(wildcards),
     )
 
 
@@ -337,8 +357,11 @@ def shear_mem_mb(wildcards, attempt):
 
 
 # keys that say which runs exist, not how one runs: no run records them, so that adding a
-# rate (or a near-field series) adds runs and reruns none
-GRID_KEYS = {"shear": ("rates", "law_rates")}
+# rate (or a near-field series) adds runs and reruns none; and the integrator keys, which
+# each run records as its own integrator and step factor, so that a change reruns only the
+# runs it changes
+GRID_KEYS = {"shear": ("rates", "law_rates", "integrator", "law_integrator", "dt_safety",
+                       "dt_implicit")}
 
 
 def provenance(*sections):
@@ -430,6 +453,8 @@ def shear_params(wildcards, input):
         "seed": int(wildcards.seed),
         "n_particles": config["n_particles"],
         "rate_Estar": float(rate),
+        "integrator": integrator(wildcards),
+        "dt_factor": step_factor(wildcards),
         "config": provenance("shear"),
     }
     return job_args(
@@ -443,7 +468,10 @@ def shear_params(wildcards, input):
         rate=rate,
         strain_sample=SHEAR["strain_sample"],
         strain_restart=format(chunk_strain, ".10g"),
-        dt_safety=SHEAR["dt_safety"],
+        integrator=integrator(wildcards),
+        dt_factor=step_factor(wildcards),
+        modulus=format(modulus_of(wildcards, input, "the implicit time step"), ".10g")
+        if integrator(wildcards) == "implicit" else "0",
         strain_step_max=SHEAR["strain_step_max"],
         fphi=SHEAR["fphi"],
         outdir=run_dir,

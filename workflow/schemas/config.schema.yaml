@@ -106,7 +106,7 @@ properties:
         type: integer
         minimum: 1
         maximum: 12
-        default: 4
+        default: 5
   quasistatic:
     description: >
       Athermal quasi-static shear per (law, phi, seed), the zero-rate limit: affine
@@ -262,12 +262,45 @@ properties:
         type: number
         exclusiveMinimum: 0.0
         default: 0.02
+      integrator:
+        description: >
+          Time integrator of the shear runs (fix spg/overdamped): euler, forward Euler
+          (MODEL.md's scheme; its step is bound by the stability of the stiffest contact
+          modes), or implicit, linearly implicit Euler (its step is bound by accuracy;
+          no near-field drag). docs/plugin.md, "Integrators".
+        type: string
+        enum: [euler, implicit]
+        default: euler
+      law_integrator:
+        description: >
+          Integrator per law, replacing 'integrator' for the laws listed: the stiff laws,
+          whose Euler step is far below what their accuracy needs (bench/bench_integrator.out).
+          The near-field runs always use euler.
+        type: object
+        default: {}
+        additionalProperties: false
+        patternProperties:
+          "^(power1\\.5|power3|power5|piecewise)$":
+            type: string
+            enum: [euler, implicit]
       dt_safety:
-        description: Time step as a fraction of the stability bound of the contacts.
+        description: >
+          Integrator euler: the time step as a fraction of the stability bound 2 / (M
+          lambda_max) of the contacts.
         type: number
         exclusiveMinimum: 0.0
         maximum: 1.0
         default: 0.5
+      dt_implicit:
+        description: >
+          Integrator implicit: the time step in units of eta_s / G, the stress relaxation
+          time of the packing (G from its statics). The step is stable at any size; its
+          bound is accuracy, which follows G dt: the start-up stress of the stiff laws is
+          within 1% of forward Euler's up to G dt = 5 (bench/bench_integrator.out).
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 10.0
+        default: 5
       strain_step_max:
         description: >
           Largest strain per time step: at high rates the time step is cut so that the
