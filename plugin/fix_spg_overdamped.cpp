@@ -673,7 +673,6 @@ double FixSPGOverdamped::stable_dt()
   if (integrator == INTEGRATOR_IMPLICIT) {
     // accuracy, not stability: the relaxation time of a typical contact network, 1 / (M k),
     // k the mean normal stiffness summed per atom (the mean, not the max, of Gershgorin's sum)
-    pair->linearize();
     const double kmean = pair->mean_normal_stiffness();
     if (kmean <= 0.0) return 0.0;
     return safety / (mobility * kmean);

@@ -152,11 +152,12 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     dmat[8] = h[2] * g[2] - 1.0;
   }
   pair->normal_stiffness_affine(u, a / mobility, dmat, q);
+  for (int k = 0; k < n3; k++) r[k] = mobility * f[k];
+  restrict_to_group(r);
   double bb_local = 0.0, bb;
   for (int k = 0; k < n3; k++) {
-    const double b = mobility * f[k];
-    bb_local += b * b;
-    r[k] = b - u[k] - mobility * q[k];
+    bb_local += r[k] * r[k];
+    r[k] -= u[k] + mobility * q[k];
   }
   restrict_to_group(r);
   sums(&bb_local, &bb, 1);

@@ -55,11 +55,9 @@ class PairSPG : public Pair {
   // linearly implicit step of fix spg/overdamped. K is positive semi-definite: the tangential
   // part -(f/r) (I - n n^T), negative, is left out, so the step's matrix I + dt M K stays
   // definite. After request_contacts() the next compute() stores K's contacts and 3x3
-  // diagonal blocks at the positions of its forces (at the cost of one dphi per contact);
-  // linearize() stores them at the current positions (owned and ghost atoms must agree).
+  // diagonal blocks at the positions of its forces (at the cost of one dphi per contact).
   void request_contacts() { store_contacts = 1; }
   bigint contacts_step() const { return kc_step; }    // time step they were stored at
-  void linearize();
   // diagonal block of owned atom i: xx yy zz yz xz xy
   const double *normal_block(int i) const { return kblock + 6 * i; }
   // w = K v on the owned atoms (3 values each), with the contacts last stored
@@ -68,7 +66,8 @@ class PairSPG : public Pair {
   // (D a 3x3 matrix, row-major) from the positions of the stored contacts: relative
   // displacements a (v_i - v_j) + D (x_i - x_j), images included
   void normal_stiffness_affine(const double *v, double a, const double *dmat, double *w);
-  // mean over the owned atoms with contacts (all processors) of tr K_ii = sum_j df/dh
+  // mean over the atoms with contacts (all processors) of tr K_ii = sum_j df/dh, from the
+  // current positions (the stored contacts are left as they are)
   double mean_normal_stiffness();
 
  protected:
@@ -122,7 +121,7 @@ class PairSPG : public Pair {
     kc.push_back({i, to_j ? target : ~target, {del[0], del[1], del[2]}, k});
   }
   template <class F> void each_contact(F &&);
-  template <int LAW> double stiffness_sum_law();
+  template <int LAW> void stiffness_sum_law(bool);
   template <int LAW> void hessian_times(const double *, double *);
   template <class U> void each_normal_block(U &&, double *);
   const double *with_ghost_values(const double *);

@@ -41,7 +41,32 @@ enum { COMM_STIFF = 0, COMM_VEC = 1, COMM_BLOCK = 2 };
 double PairSPG::max_stiffness_sum()
 {
   if (!list) error->all(FLERR, "Pair spg: stiffness requested before the neighbor list exists");
-  return SPG::with_law(law, [&](auto L) { return stiffness_sum_law<decltype(L)::value>(); });
+  SPG::with_law(law, [&](auto L) { stiffness_sum_law<decltype(L)::value>(false); });
+  double kmax = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) kmax = stiff[i] > kmax ? stiff[i] : kmax;
+  double kmax_all;
+  MPI_Allreduce(&kmax, &kmax_all, 1, MPI_DOUBLE, MPI_MAX, world);
+  return kmax_all;
+}
+
+/* ----------------------------------------------------------------------
+   mean over the atoms with contacts of sum_j df/dh (tr K_ii), from the
+   current positions; the contacts stored for the implicit step are kept
+------------------------------------------------------------------------- */
+
+double PairSPG::mean_normal_stiffness()
+{
+  if (!list) error->all(FLERR, "Pair spg: stiffness requested before the neighbor list exists");
+  SPG::with_law(law, [&](auto L) { stiffness_sum_law<decltype(L)::value>(true); });
+  double local[2] = {0.0, 0.0};
+  for (int i = 0; i < atom->nlocal; i++)
+    if (stiff[i] > 0.0) {
+      local[0] += stiff[i];
+      local[1] += 1.0;
+    }
+  double global[2];
+  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, world);
+  return global[1] > 0.0 ? global[0] / global[1] : 0.0;
 }
 
 /* ----------------------------------------------------------------------
@@ -68,7 +93,8 @@ template <class F> void PairSPG::each_contact(F &&f)
   }
 }
 
-template <int LAW> double PairSPG::stiffness_sum_law()
+/* per-atom sums in stiff[] (owned atoms) of max(df/dh, f/r), or of df/dh alone */
+template <int LAW> void PairSPG::stiffness_sum_law(bool normal_only)
 {
   const int nall = atom->nlocal + atom->nghost;
   if (nall > nmax_stiff) {
@@ -83,19 +109,14 @@ template <int LAW> double PairSPG::stiffness_sum_law()
   const double pref = 4.0 / 3.0 * estar;
   each_contact([&](int i, int j, const double *, const SPG::Contact &c) {
     const double knormal = pref * c.rc * SPG::dphi<LAW>(c.eps, nexp);
-    const double ktangent = pref * c.rc * c.rc * SPG::phi<LAW>(c.eps, nexp) / c.r;
+    const double ktangent =
+        normal_only ? 0.0 : pref * c.rc * c.rc * SPG::phi<LAW>(c.eps, nexp) / c.r;
     const double k = knormal > ktangent ? knormal : ktangent;
     stiff[i] += k;
     if (newton || j < nlocal) stiff[j] += k;
   });
   comm_mode = COMM_STIFF;
   if (newton) comm->reverse_comm(this, 1);
-
-  double kmax = 0.0;
-  for (int i = 0; i < nlocal; i++) kmax = stiff[i] > kmax ? stiff[i] : kmax;
-  double kmax_all;
-  MPI_Allreduce(&kmax, &kmax_all, 1, MPI_DOUBLE, MPI_MAX, world);
-  return kmax_all;
 }
 
 /* ----------------------------------------------------------------------
@@ -143,8 +164,7 @@ template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
 /* ----------------------------------------------------------------------
    the contacts of the normal stiffness K: per contact del and k = (df/dh) /
    r^2 (K's off-diagonal block is -k del del^T), per atom the block
-   sum_j k del del^T. Stored by compute() (keep_contacts(1)) or by
-   linearize() at the current positions.
+   sum_j k del del^T, stored by compute() after request_contacts().
 ------------------------------------------------------------------------- */
 
 void PairSPG::begin_contacts()
@@ -184,24 +204,6 @@ void PairSPG::end_contacts(int remote)
     memory->create(lz_w, 3 * nmax_lz, "pair:lz_w");
   }
   kc_step = update->ntimestep;
-}
-
-void PairSPG::linearize()
-{
-  if (!list) error->all(FLERR, "Pair spg: stiffness requested before the neighbor list exists");
-  begin_contacts();
-  int remote = 0;
-  const int nlocal = atom->nlocal;
-  const int newton = force->newton_pair;
-  const double pref = 4.0 / 3.0 * estar;
-  SPG::with_law(law, [&](auto L) {
-    constexpr int LAW = decltype(L)::value;
-    each_contact([&](int i, int j, const double *del, const SPG::Contact &c) {
-      add_contact(i, j, del, pref * c.rc * SPG::dphi<LAW>(c.eps, nexp) / (c.r * c.r), nlocal,
-                  newton, remote);
-    });
-  });
-  end_contacts(remote);
 }
 
 /* ----------------------------------------------------------------------
@@ -271,23 +273,6 @@ void PairSPG::normal_stiffness_affine(const double *v, double a, const double *d
               dmat[3 * k + 1] * del[1] + dmat[3 * k + 2] * del[2];
       },
       w);
-}
-
-/* ---------------------------------------------------------------------- */
-
-double PairSPG::mean_normal_stiffness()
-{
-  double local[2] = {0.0, 0.0};
-  for (int i = 0; i < atom->nlocal; i++) {
-    const double trace = kblock[6 * i + 0] + kblock[6 * i + 1] + kblock[6 * i + 2];
-    if (trace > 0.0) {
-      local[0] += trace;
-      local[1] += 1.0;
-    }
-  }
-  double global[2];
-  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, world);
-  return global[1] > 0.0 ? global[0] / global[1] : 0.0;
 }
 
 /* ----------------------------------------------------------------------
