@@ -252,8 +252,9 @@ def run_shear(session: Session, args: argparse.Namespace,
         session.set("resume", "1")
         session.set("restart_file", str(restart))
         session.file(args.input)
-    # the bound of the end state: the next rate starts here (its runtime estimate uses it)
-    extra = {"dt": dt, "dt_stable_end": session.value("f_move")}
+    # forward Euler's bound in the end state, whatever the integrator: the next rate starts
+    # here (its runtime estimate and its choice of integrator use it)
+    extra = {"dt": dt, "dt_stable_end": session.value("f_move[2]")}
     _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, extra)
 
 

@@ -33,9 +33,9 @@ START_SECONDS = 1.0
 #: drag (default campaign, N = 200: medians 1.5e-7 and 2.0e-7; N = 10,000: 1.1e-7).
 SHEAR_PARTICLE_STEP = 1.5e-7
 SHEAR_PARTICLE_STEP_NEARFIELD = 2.1e-7
-#: The same for the implicit integrator, whose steps solve a linear system by CG
-#: (bench/bench_integrator.out, N = 200).
-SHEAR_PARTICLE_STEP_IMPLICIT = 1.5e-6
+#: The same for the implicit integrator, whose steps also store the contact stiffness and
+#: solve a linear system by CG: about 4 Euler steps (bench/bench_integrator.out, N = 200).
+SHEAR_PARTICLE_STEP_IMPLICIT = 6.0e-7
 #: One-core seconds per particle and relaxation iteration of a quasi-static run (0.9-1.6e-7).
 QS_PARTICLE_ITERATION = 1.2e-7
 #: Relaxation iterations per quasi-static step: A (G dt_stable)^-B at fphi = 1 and N = 200
@@ -110,8 +110,8 @@ def packing_stability(modulus_file: str | Path, seed: int) -> float:
 
 
 def end_stability(timeseries: str | Path) -> float:
-    """The stability bound (at the run's fphi) of the end state of a shear run, from its
-    HDF5 attribute ``dt_stable_end``."""
+    """Forward Euler's stability bound (at the run's fphi) in the end state of a shear run,
+    whatever its integrator, from its HDF5 attribute ``dt_stable_end``."""
     import h5py  # here, not at the top: the Snakefile imports this module at every start
 
     with h5py.File(timeseries, "r") as handle:
@@ -141,6 +141,28 @@ def shear_job_time_step(config: Mapping[str, Any], rate_estar: float, seed: int,
     else:
         scale = packing_stability(modulus_file, seed) / shear["fphi"]
     return shear_time_step(scale, shear["dt_safety"], shear["strain_step_max"], rate_estar)
+
+
+#: The implicit integrator is taken only where its step is at least this many times forward
+#: Euler's: an implicit step costs 2-4 Euler steps (bench/bench_integrator.out; 2-2.5x per
+#: particle-step in the default campaign's runs), so below it the implicit one cannot win.
+IMPLICIT_MIN_STEP_RATIO = 4.0
+
+
+def shear_integrator(config: Mapping[str, Any], law: str, nearfield: str, rate_estar: float,
+                     seed: int, modulus_file: str | Path,
+                     previous: str | Path | None = None) -> str:
+    """The integrator of a shear run: ``shear.law_integrator`` (else ``shear.integrator``) of
+    its law, but forward Euler with a near-field drag (the implicit step refuses it) and where
+    the implicit step would not be IMPLICIT_MIN_STEP_RATIO times forward Euler's from the
+    run's start state (stiff laws far from jamming, where G dt is large for Euler too)."""
+    shear = config["shear"]
+    chosen = shear["law_integrator"].get(law, shear["integrator"])
+    if nearfield != "none" or chosen == "euler":
+        return "euler"
+    steps = {name: shear_job_time_step(config, rate_estar, seed, modulus_file, previous, name)
+             for name in ("euler", "implicit")}
+    return "implicit" if steps["implicit"] >= IMPLICIT_MIN_STEP_RATIO * steps["euler"] else "euler"
 
 
 def shear_job_seconds(config: Mapping[str, Any], rate_estar: float, nearfield: str, seed: int,

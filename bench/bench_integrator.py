@@ -20,7 +20,8 @@ For each state point (law, phi) of the issue, from seed 1's packing of the defau
    every step capped by ``strain_step_max`` (1e-3) / gdot, as in in.shear. Steady sigma_xy,
    N1, N2 (in units of G) are averaged after the first sixth of the strain, with block-averaged
    standard errors (analysis.steady.block_sem); each is compared with the reference's by
-   z = difference / combined standard error (equal: |z| <= 2);
+   z = difference / combined standard error (equal: |z| <= 2; of the 45 comparisons, two
+   or so beyond 2 are expected by chance alone);
 3. wall seconds per strain unit of the variants' loops at N = 200 (from step 2) and at
    N = 9600 (the steady state replicated 4 x 4 x 3, ``--large-steps`` steps per variant, each
    at the time step it takes at N = 200).

@@ -68,7 +68,8 @@ enum { INTEGRATOR_EULER = 0, INTEGRATOR_IMPLICIT = 1 };
 FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), shear(0), fphi(0.01), eta(1.0), radius(-1.0), safety(0.5),
     bound(BOUND_LANCZOS), lanczos_iter(40), integrator(INTEGRATOR_EULER), cg_tol(1e-3),
-    cg_maxiter(1000), cg_iterations(0.0), cg_steps(0), cg_work(nullptr), cg_nmax(0), mobility(0.0), dt(0.0), first_run(1),
+    cg_maxiter(1000), cg_iterations(0.0), cg_steps(0), cg_work(nullptr), cg_nmax(0),
+    bound_cache(0.0), bound_step(-1), mobility(0.0), dt(0.0), first_run(1),
     affine_check(1), affine_active(0), saved_build_once(0), lamda_hold(nullptr), nhold(0),
     maxhold(0), hold_step(-1), scalar_cache(0.0), scalar_step(-1), image_hold(nullptr),
     maximage(0), flip_step(-1)
@@ -78,8 +79,10 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
   force_reneighbor = 1;    // the affine rebuild check triggers builds through next_reneighbor
   next_reneighbor = -1;
   scalar_flag = 1;    // f_ID: the time step allowed by the stiffness bound
-  vector_flag = 1;    // f_ID[1]: mean CG iterations per implicit step of this run
-  size_vector = 1;
+  // f_ID[1]: mean CG iterations per implicit step of this run; f_ID[2]: forward Euler's
+  // stability bound (safety 1) whatever the integrator, e.g. to choose between them
+  vector_flag = 1;
+  size_vector = 2;
   global_freq = 1;
   extscalar = 0;
   extvector = 0;
@@ -328,7 +331,7 @@ void FixSPGOverdamped::setup(int /*vflag*/)
   // the implicit step's velocities are its last solution, the start of its next one
   if (integrator == INTEGRATOR_EULER) set_velocities();
   if (shear) hold_box();
-  scalar_step = -1;
+  scalar_step = bound_step = -1;
   cg_iterations = 0.0;
   cg_steps = 0;
 
@@ -668,28 +671,40 @@ void FixSPGOverdamped::reset_dt()
 
 double FixSPGOverdamped::stable_dt()
 {
-  auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
-  if (!pair) return 0.0;
   if (integrator == INTEGRATOR_IMPLICIT) {
     // accuracy, not stability: the relaxation time of a typical contact network, 1 / (M k),
     // k the mean normal stiffness summed per atom (the mean, not the max, of Gershgorin's sum)
-    const double kmean = pair->mean_normal_stiffness();
+    auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
+    const double kmean = pair ? pair->mean_normal_stiffness() : 0.0;
     if (kmean <= 0.0) return 0.0;
     return safety / (mobility * kmean);
   }
+  return safety * euler_bound();
+}
+
+double FixSPGOverdamped::euler_bound()
+{
+  auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
+  if (!pair) return 0.0;
   if (bound == BOUND_GERSHGORIN) {
     const double kmax = pair->max_stiffness_sum();
     if (kmax <= 0.0) return 0.0;
-    return safety / (mobility * kmax);
+    return 1.0 / (mobility * kmax);
   }
   const double lam = pair->lambda_max_estimate(lanczos_iter);
   if (lam <= 0.0) return 0.0;
-  return safety * 2.0 / (mobility * lam);
+  return 2.0 / (mobility * lam);
 }
 
-double FixSPGOverdamped::compute_vector(int /*n*/)
+double FixSPGOverdamped::compute_vector(int n)
 {
-  return cg_steps > 0 ? cg_iterations / static_cast<double>(cg_steps) : 0.0;
+  if (n == 0) return cg_steps > 0 ? cg_iterations / static_cast<double>(cg_steps) : 0.0;
+  // once per time step, as f_ID
+  if (bound_step != update->ntimestep) {
+    bound_cache = euler_bound();
+    bound_step = update->ntimestep;
+  }
+  return bound_cache;
 }
 
 double FixSPGOverdamped::compute_scalar()

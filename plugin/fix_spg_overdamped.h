@@ -38,6 +38,8 @@ class FixSPGOverdamped : public Fix {
   // time step (in time units) that the stiffness bound allows now: the stability bound of
   // forward Euler, or the accuracy scale of the linearly implicit step
   double stable_dt();
+  // forward Euler's stability bound 2 / (M lambda_max) (Gershgorin: 1 / (M max sum k))
+  double euler_bound();
 
  protected:
   int shear;           // 1 if the affine flow of fix deform is imposed
@@ -54,6 +56,8 @@ class FixSPGOverdamped : public Fix {
   bigint cg_steps;         // and the steps that took them
   double *cg_work;         // implicit step: u, r, z, p, q (3 per atom) and P^-1 (6 per atom)
   int cg_nmax;
+  double bound_cache;    // f_ID[2] of the current step
+  bigint bound_step;
   double mobility;     // M = fphi / (6 pi R eta)
   double dt;
   int first_run;       // 1 until a run has set the velocities (kept in restart files)

@@ -55,6 +55,27 @@ def test_implicit_time_step_is_a_multiple_of_eta_s_over_G(modulus_file, tmp_path
         / runtime.SHEAR_PARTICLE_STEP)
 
 
+def test_implicit_integrator_only_where_its_step_is_four_times_eulers(modulus_file, tmp_path):
+    config = {**CONFIG, "shear": {**CONFIG["shear"], "integrator": "euler",
+                                  "law_integrator": {"power5": "implicit"}}}
+    choose = runtime.shear_integrator
+    # Euler's step 0.5 x 0.5 / 0.01 = 25, the implicit one 5 / 0.02 = 250: 10x
+    assert choose(config, "power5", "none", 1e-6, 2, modulus_file) == "implicit"
+    assert choose(config, "power1.5", "none", 1e-6, 2, modulus_file) == "euler"
+    assert choose(config, "power5", "ehd", 1e-6, 2, modulus_file) == "euler"
+    # a stiffer start (previous run's end state): Euler's step 0.5 x 100 = 50, 5x: still
+    previous = tmp_path / "stress.h5"
+    with h5py.File(previous, "w") as handle:
+        handle.attrs["dt_stable_end"] = 100.0
+    assert choose(config, "power5", "none", 1e-6, 2, modulus_file, previous) == "implicit"
+    # a softer one, Euler's step 0.5 x 200 = 100, only 2.5x: forward Euler
+    with h5py.File(previous, "w") as handle:
+        handle.attrs["dt_stable_end"] = 200.0
+    assert choose(config, "power5", "none", 1e-6, 2, modulus_file, previous) == "euler"
+    # both capped by strain_step_max at a high rate: no gain, forward Euler
+    assert choose(config, "power5", "none", 1e-2, 2, modulus_file) == "euler"
+
+
 def test_missing_stability_names_the_file_and_the_remedy(tmp_path):
     old = tmp_path / "modulus.json"
     old.write_text(json.dumps({"G": 0.02, "seeds": [{"seed": 1}]}))

@@ -379,6 +379,21 @@ def test_reading_f_id_leaves_the_implicit_trajectory_alone(packing, tmp_path: Pa
     np.testing.assert_array_equal(loud, quiet)
 
 
+def test_f_id_2_is_forward_eulers_bound_whatever_the_integrator(packing) -> None:
+    """f_ID[2] is forward Euler's stability bound (the workflow records it at the end of every
+    shear run and chooses the next run's integrator by it): an implicit fix gives the same
+    value as f_ID of an Euler fix with safety 1, while its own f_ID is another scale."""
+    lmp = open_lammps()
+    try:
+        start(lmp, packing(250, seed=1).datafile, HERTZ.pair_style)
+        bound = euler_bound(lmp)
+        lmp.commands_string("fix probe all spg/overdamped integrator implicit\nrun 0 post no")
+        assert lmp.extract_fix("probe", 0, 1, 1) == pytest.approx(bound, rel=1e-12)
+        assert lmp.extract_fix("probe", 0, 0) != pytest.approx(bound, rel=1e-2)
+    finally:
+        lmp.close()
+
+
 PAIR = """
 units lj
 atom_style sphere

@@ -197,6 +197,7 @@ def test_runtime_estimates_take_the_time_step_of_each_run(campaign: Path):
     rates = [format(r, ".6g") for r in sorted(config["shear"]["rates"], reverse=True)]
     runs = sorted((results / "shear").rglob("stress.h5"))
     assert len(runs) > 0
+    taken = set()
     for h5 in runs:
         frame, attrs = read_timeseries(h5)
         law, phi = attrs["law"], format(attrs["phi"], ".6g")
@@ -204,19 +205,23 @@ def test_runtime_estimates_take_the_time_step_of_each_run(campaign: Path):
         previous = None
         if i > 0:
             previous = h5.parents[2] / f"rate_G~{rates[i - 1]}" / h5.parent.name / "stress.h5"
-        # the plain piecewise runs take the implicit step (shear.law_integrator), the
-        # near-field ones forward Euler
-        expected = "implicit" if (law, attrs["nearfield"]) == ("piecewise", "none") else "euler"
+        # the plain piecewise runs take the implicit step (shear.law_integrator) where it
+        # is 4x Euler's at least, the others forward Euler
+        modulus = results / "statics" / f"law~{law}" / f"phi~{phi}" / "modulus.json"
+        expected = runtime.shear_integrator(config, law, attrs["nearfield"],
+                                            attrs["rate_Estar"], attrs["seed"], modulus, previous)
         assert attrs["integrator"] == expected, h5
+        if expected == "implicit":
+            assert (law, attrs["nearfield"]) == ("piecewise", "none"), h5
+        taken.add(expected)
         estimated = runtime.shear_job_time_step(
-            config, attrs["rate_Estar"], attrs["seed"],
-            results / "statics" / f"law~{law}" / f"phi~{phi}" / "modulus.json", previous,
-            attrs["integrator"])
+            config, attrs["rate_Estar"], attrs["seed"], modulus, previous, attrs["integrator"])
         # the same bound, Lanczos's top Ritz value plus its residual, from another start
         # vector (write_data and read_data reorder the atoms): up to 12% apart at N = 64,
         # where a Hertz constant was 17-33x off for the stiff laws
         assert attrs["dt"] == pytest.approx(estimated, rel=0.25), h5
         assert attrs["stop_rule"]["chunk_strain"] == config["shear"]["strain_restart"]
+    assert taken == {"euler", "implicit"}
 
 
 def test_every_script_writes_its_log(campaign: Path):

@@ -276,18 +276,20 @@ def rate_estar(wildcards, input):
     return format(rate, ".10g")
 
 
-def integrator(wildcards):
-    """The time integrator of a shear run: its law's (shear.law_integrator, else
-    shear.integrator); forward Euler with a near-field drag, which the implicit one refuses."""
-    if wildcards.nearfield != "none":
-        return "euler"
-    return SHEAR["law_integrator"].get(wildcards.law, SHEAR["integrator"])
+def integrator(wildcards, input):
+    """The time integrator of a shear run (analysis/runtime.py, shear_integrator): its law's,
+    forward Euler with a near-field drag and where the implicit step cannot win."""
+    return runtime.shear_integrator(
+        config, wildcards.law, wildcards.nearfield, float(rate_estar(wildcards, input)),
+        int(wildcards.seed), input.modulus, input.get("previous"),
+    )
 
 
-def step_factor(wildcards):
+def step_factor(wildcards, input):
     """The time step of a shear run: dt_safety, the fraction of the stability bound (euler),
     or dt_implicit, G dt / eta_s (implicit)."""
-    return SHEAR["dt_implicit"] if integrator(wildcards) == "implicit" else SHEAR["dt_safety"]
+    implicit = integrator(wildcards, input) == "implicit"
+    return SHEAR["dt_implicit"] if implicit else SHEAR["dt_safety"]
 
 
 def ghost_velocity(wildcards):
@@ -321,7 +323,7 @@ def shear_seconds(wildcards, input):
     state (the end of the next higher rate, or the packing)."""
     return runtime.shear_job_seconds(
         config, float(rate_estar(wildcards, input)), wildcards.nearfield, int(wildcards.seed),
-        input.modulus, input.get("previous"), integrator=integrator(wildcards),
+        input.modulus, input.get("previous"), integrator=integrator(wildcards, input),
     )
 
 
@@ -444,6 +446,7 @@ def shear_params(wildcards, input):
     run_dir = RUN_DIR.format(**wildcards)
     rate = rate_estar(wildcards, input)
     chunk_strain = chunk(SHEAR, shear_seconds, wildcards, input)
+    chosen = integrator(wildcards, input)
     attrs = {
         "law": wildcards.law,
         "nearfield": wildcards.nearfield,
@@ -453,8 +456,8 @@ def shear_params(wildcards, input):
         "seed": int(wildcards.seed),
         "n_particles": config["n_particles"],
         "rate_Estar": float(rate),
-        "integrator": integrator(wildcards),
-        "dt_factor": step_factor(wildcards),
+        "integrator": chosen,
+        "dt_factor": step_factor(wildcards, input),
         "config": provenance("shear"),
     }
     return job_args(
@@ -468,10 +471,10 @@ def shear_params(wildcards, input):
         rate=rate,
         strain_sample=SHEAR["strain_sample"],
         strain_restart=format(chunk_strain, ".10g"),
-        integrator=integrator(wildcards),
-        dt_factor=step_factor(wildcards),
+        integrator=chosen,
+        dt_factor=step_factor(wildcards, input),
         modulus=format(modulus_of(wildcards, input, "the implicit time step"), ".10g")
-        if integrator(wildcards) == "implicit" else "0",
+        if chosen == "implicit" else "0",
         strain_step_max=SHEAR["strain_step_max"],
         fphi=SHEAR["fphi"],
         outdir=run_dir,
