@@ -125,6 +125,7 @@ class PairSPG : public Pair {
   template <int LAW> void hessian_times(const double *, double *);
   template <class U> void each_normal_block(U &&, double *);
   const double *with_ghost_values(const double *);
+  void grow_vectors();
   void hessian_apply(const double *, double *);
   void allocate();
 };

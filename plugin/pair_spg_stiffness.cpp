@@ -162,6 +162,20 @@ template <int LAW> void PairSPG::hessian_times(const double *vin, double *w)
 }
 
 /* ----------------------------------------------------------------------
+   lz_v, lz_w: 3 values per owned and ghost atom (Lanczos, K products)
+------------------------------------------------------------------------- */
+
+void PairSPG::grow_vectors()
+{
+  if (atom->nmax <= nmax_lz) return;
+  memory->destroy(lz_v);
+  memory->destroy(lz_w);
+  nmax_lz = atom->nmax;
+  memory->create(lz_v, 3 * nmax_lz, "pair:lz_v");
+  memory->create(lz_w, 3 * nmax_lz, "pair:lz_w");
+}
+
+/* ----------------------------------------------------------------------
    the contacts of the normal stiffness K: per contact del and k = (df/dh) /
    r^2 (K's off-diagonal block is -k del del^T), per atom the block
    sum_j k del del^T, stored by compute() after request_contacts().
@@ -196,13 +210,7 @@ void PairSPG::end_contacts(int remote)
   MPI_Allreduce(&remote, &kc_remote, 1, MPI_INT, MPI_MAX, world);
   comm_mode = COMM_BLOCK;
   if (force->newton_pair && kc_remote) comm->reverse_comm(this, 6);
-  if (atom->nmax > nmax_lz) {
-    memory->destroy(lz_v);
-    memory->destroy(lz_w);
-    nmax_lz = atom->nmax;
-    memory->create(lz_v, 3 * nmax_lz, "pair:lz_v");
-    memory->create(lz_w, 3 * nmax_lz, "pair:lz_w");
-  }
+  grow_vectors();
   kc_step = update->ntimestep;
 }
 
@@ -348,13 +356,7 @@ double PairSPG::lambda_max_estimate(int niter)
   if (lam_gersh <= 0.0) return 0.0;
 
   const int nlocal = atom->nlocal;
-  if (atom->nmax > nmax_lz) {
-    memory->destroy(lz_v);
-    memory->destroy(lz_w);
-    nmax_lz = atom->nmax;
-    memory->create(lz_v, 3 * nmax_lz, "pair:lz_v");
-    memory->create(lz_w, 3 * nmax_lz, "pair:lz_w");
-  }
+  grow_vectors();
   std::vector<double> prev(3 * nlocal, 0.0);
 
   auto dot = [&](const double *p, const double *q) {
