@@ -235,9 +235,14 @@ def run_shear(session: Session, args: argparse.Namespace,
     if resumed:
         session.say(f"shear: resumed from the checkpoint at step {session.step}"
                     f" (strain {session.value('v_strain'):.4f})")
+    bound = None
     while True:
         if session.step < nmax:
             session(f"run {min(chunk, nmax - session.step)}")
+            # forward Euler's bound in this state, whatever the integrator, taken before the
+            # checkpoint: write_restart rebuilds the ghosts, and the bound would then use the
+            # stale neighbour lists (up to 30% off)
+            bound = session.value("f_move[2]")
             save()
         frame = read_lammps_columns(outdir / checkpoint.SAMPLES, step_column="TimeStep")
         verdict = _rule(args, frame["strain"].to_numpy(), frame["sigma_xy"].to_numpy(),
@@ -252,9 +257,11 @@ def run_shear(session: Session, args: argparse.Namespace,
         session.set("resume", "1")
         session.set("restart_file", str(restart))
         session.file(args.input)
-    # forward Euler's bound in the end state, whatever the integrator: the next rate starts
-    # here (its runtime estimate and its choice of integrator use it)
-    extra = {"dt": dt, "dt_stable_end": session.value("f_move[2]")}
+    # the next rate starts here: its runtime estimate and its choice of integrator use the bound
+    if bound is None:  # resumed at its end: no run yet in this process
+        session("run 0 post no")
+        bound = session.value("f_move[2]")
+    extra = {"dt": dt, "dt_stable_end": bound}
     _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, extra)
 
 

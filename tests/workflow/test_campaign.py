@@ -216,10 +216,10 @@ def test_runtime_estimates_take_the_time_step_of_each_run(campaign: Path):
         taken.add(expected)
         estimated = runtime.shear_job_time_step(
             config, attrs["rate_Estar"], attrs["seed"], modulus, previous, attrs["integrator"])
-        # the same bound, Lanczos's top Ritz value plus its residual, from another start
-        # vector (write_data and read_data reorder the atoms): up to 12% apart at N = 64,
-        # where a Hertz constant was 17-33x off for the stiff laws
-        assert attrs["dt"] == pytest.approx(estimated, rel=0.25), h5
+        # the same bound, Lanczos's top Ritz value plus its residual, of the same state (to
+        # 1e-6; the end state's was up to 30% off while it was taken after the checkpoint, whose
+        # write_restart rebuilds the ghosts under the neighbour lists)
+        assert attrs["dt"] == pytest.approx(estimated, rel=1e-4), h5
         assert attrs["stop_rule"]["chunk_strain"] == config["shear"]["strain_restart"]
     assert taken == {"euler", "implicit"}
 
