@@ -85,7 +85,7 @@ void PairSPG::compute(int eflag, int vflag)
   ev_init(eflag, vflag);
   pvector[0] = pvector[1] = 0.0;
 
-  const int near = (ehd || mu > 0.0) ? 1 : 0;
+  const int near = velocity_dependent();
 
   // (the implicit step refuses the near-field drag: no near-field kernel stores contacts)
   const int store = store_contacts && !near;
@@ -335,12 +335,12 @@ void PairSPG::init_style()
 {
   if (!atom->radius_flag)
     error->all(FLERR, "Pair spg requires per-atom radii: use atom_style sphere");
-  if ((ehd || mu > 0.0) && comm->ghost_velocity == 0)
+  if (velocity_dependent() && comm->ghost_velocity == 0)
     error->all(FLERR, "Pair spg with near-field drag (ehd or mu) needs ghost velocities: use comm_modify vel yes");
 
   // with non-central near-field forces the virial is tallied pair by pair in MODEL.md's
   // index order (see eval()); sum_i x_i f_i would store the transpose of the off-diagonals
-  no_virial_fdotr_compute = (ehd || mu > 0.0) ? 1 : 0;
+  no_virial_fdotr_compute = velocity_dependent();
 
   // neighbors within the sum of the radii (plus skin)
   neighbor->add_request(this, NeighConst::REQ_SIZE);

@@ -12,6 +12,7 @@ errors; and that f_ID[1] reports the CG iterations, more of them at a tighter to
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,18 @@ def perturbed(pack, rng: np.random.Generator, fraction: float = 0.05) -> NDArray
     c = find_contacts(pack.x, pack.radius, pack.box)
     noise = rng.normal(0.0, fraction * float(np.mean(c.eps * c.rc)), pack.x.shape)
     return pack.x + noise - noise.mean(axis=0)
+
+
+@contextmanager
+def perturbed_lammps(pack, x0: NDArray):
+    """A LAMMPS instance holding ``pack`` under Hertz contacts, its atoms moved to ``x0``."""
+    lmp = open_lammps()
+    try:
+        start(lmp, pack.datafile, HERTZ.pair_style)
+        set_positions(lmp, x0)
+        yield lmp
+    finally:
+        lmp.close()
 
 
 def euler_bound(lmp) -> float:
@@ -139,10 +152,7 @@ def implicit_displacements(pack, x0: NDArray, dt: float, chunk: int, samples: in
     Displacements are taken from LAMMPS's own unwrapped start (read_data may give atoms at an
     edge an image flag that the perturbed positions no longer match).
     """
-    lmp = open_lammps()
-    try:
-        start(lmp, pack.datafile, HERTZ.pair_style)
-        set_positions(lmp, x0)
+    with perturbed_lammps(pack, x0) as lmp:
         lmp.commands_string(f"timestep {dt!r}\n"
                             f"fix flow all spg/overdamped integrator implicit {extra}")
         out = [state(lmp).unwrapped]
@@ -150,8 +160,6 @@ def implicit_displacements(pack, x0: NDArray, dt: float, chunk: int, samples: in
             lmp.command(f"run {chunk} post no")
             out.append(state(lmp).unwrapped)
         iterations = lmp.extract_fix("flow", 0, 1, 0)
-    finally:
-        lmp.close()
     out = np.array(out)
     return out - out[0], iterations
 
@@ -177,14 +185,9 @@ def test_implicit_relaxation_follows_bdf(packing, rng: np.random.Generator) -> N
     """
     pack = packing(40, seed=2)
     x0 = perturbed(pack, rng)
-    lmp = open_lammps()
-    try:
-        start(lmp, pack.datafile, HERTZ.pair_style)
-        set_positions(lmp, x0)
+    with perturbed_lammps(pack, x0) as lmp:
         bound = euler_bound(lmp)
         lammps_force = state(lmp).f
-    finally:
-        lmp.close()
 
     ode = Relaxation(pack, x0)
     # the two implementations agree on the force at the start (so the rest tests the step)
@@ -214,10 +217,7 @@ def test_implicit_relaxation_follows_bdf(packing, rng: np.random.Generator) -> N
     assert np.abs(runs[1, None] - runs[1, "1e-10"]).max() / scale < 0.1 * errors[0]
 
     # forward Euler at the coarse dt: 10 x its bound, the stiffest mode grows 19-fold a step
-    lmp = open_lammps()
-    try:
-        start(lmp, pack.datafile, HERTZ.pair_style)
-        set_positions(lmp, x0)
+    with perturbed_lammps(pack, x0) as lmp:
         lmp.commands_string(f"timestep {dt!r}\nfix flow all spg/overdamped\nrun 0 post no")
         e0 = energy(lmp)
         try:
@@ -225,8 +225,6 @@ def test_implicit_relaxation_follows_bdf(packing, rng: np.random.Generator) -> N
             blown_up = not energy(lmp) < 10.0 * e0
         except Exception as error:  # atoms thrown out of the box
             blown_up = "Lost atoms" in str(error)
-    finally:
-        lmp.close()
     assert blown_up
 
 
@@ -242,18 +240,13 @@ def test_implicit_step_solves_the_documented_system(packing, rng: np.random.Gene
     """
     pack = packing(40, seed=2)
     x0 = perturbed(pack, rng)
-    lmp = open_lammps()
-    try:
-        start(lmp, pack.datafile, HERTZ.pair_style)
-        set_positions(lmp, x0)
+    with perturbed_lammps(pack, x0) as lmp:
         dt = 10.0 * euler_bound(lmp)
         before = state(lmp)
         lmp.commands_string(f"timestep {dt!r}\n"
                             "fix flow all spg/overdamped integrator implicit tolerance 1e-12\n"
                             "run 1 post no")
         after = state(lmp)
-    finally:
-        lmp.close()
     ode = Relaxation(pack, x0)
     c = ode.contacts(np.zeros(3 * pack.n))
     nn = np.einsum("pk,pl->pkl", c.normal, c.normal)
@@ -452,15 +445,10 @@ def test_implicit_cg_iterations_are_reported(packing, rng: np.random.Generator) 
     """
     pack = packing(40, seed=2)
     x0 = perturbed(pack, rng)
-    lmp = open_lammps()
-    try:
-        start(lmp, pack.datafile, HERTZ.pair_style)
-        set_positions(lmp, x0)
+    with perturbed_lammps(pack, x0) as lmp:
         bound = euler_bound(lmp)
         lmp.commands_string(f"timestep {bound!r}\nfix flow all spg/overdamped\nrun 2 post no")
         assert lmp.extract_fix("flow", 0, 1, 0) == 0.0
-    finally:
-        lmp.close()
     counts = {}
     for tolerance in ("1e-4", "1e-10"):
         _, counts[tolerance] = implicit_displacements(pack, x0, 10.0 * bound, 20, 1,

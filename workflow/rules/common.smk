@@ -285,11 +285,10 @@ def integrator(wildcards, input):
     )
 
 
-def step_factor(wildcards, input):
-    """The time step of a shear run: dt_safety, the fraction of the stability bound (euler),
-    or dt_implicit, G dt / eta_s (implicit)."""
-    implicit = integrator(wildcards, input) == "implicit"
-    return SHEAR["dt_implicit"] if implicit else SHEAR["dt_safety"]
+def step_factor(chosen):
+    """The time step of a shear run with integrator ``chosen``: dt_safety, the fraction of the
+    stability bound (euler), or dt_implicit, G dt / eta_s (implicit)."""
+    return SHEAR["dt_implicit"] if chosen == "implicit" else SHEAR["dt_safety"]
 
 
 def ghost_velocity(wildcards):
@@ -457,7 +456,7 @@ def shear_params(wildcards, input):
         "n_particles": config["n_particles"],
         "rate_Estar": float(rate),
         "integrator": chosen,
-        "dt_factor": step_factor(wildcards, input),
+        "dt_factor": step_factor(chosen),
         "config": provenance("shear"),
     }
     return job_args(
@@ -472,7 +471,7 @@ def shear_params(wildcards, input):
         strain_sample=SHEAR["strain_sample"],
         strain_restart=format(chunk_strain, ".10g"),
         integrator=chosen,
-        dt_factor=step_factor(wildcards, input),
+        dt_factor=step_factor(chosen),
         modulus=format(modulus_of(wildcards, input, "the implicit time step"), ".10g")
         if chosen == "implicit" else "0",
         strain_step_max=SHEAR["strain_step_max"],
