@@ -83,30 +83,44 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     const double yz = a * b[3], xz = a * b[4], xy = a * b[5];
     const double cxx = yy * zz - yz * yz, cyy = xx * zz - xz * xz, czz = xx * yy - xy * xy;
     const double cyz = xy * xz - xx * yz, cxz = xy * yz - yy * xz, cxy = xz * yz - zz * xy;
-    const double det = xx * cxx + xy * cxy + xz * cxz;
+    const double dinv = 1.0 / (xx * cxx + xy * cxy + xz * cxz);
     double *w = pinv + 6 * i;
-    w[0] = cxx / det;
-    w[1] = cyy / det;
-    w[2] = czz / det;
-    w[3] = cyz / det;
-    w[4] = cxz / det;
-    w[5] = cxy / det;
+    w[0] = cxx * dinv;
+    w[1] = cyy * dinv;
+    w[2] = czz * dinv;
+    w[3] = cyz * dinv;
+    w[4] = cxz * dinv;
+    w[5] = cxy * dinv;
   }
-  // z_i = P_i^-1 r_i; returns (r.r, r.z) summed over this processor's atoms
-  auto precondition = [&](const double *in, double *out, double *dots) {
-    double rr_local = 0.0, rz_local = 0.0;
+  // u += alpha p, r -= alpha q, z_i = P_i^-1 r_i; returns (r.r, r.z) summed over this
+  // processor's atoms (two partial sums each: the additions do not wait on one another)
+  auto update_residual = [&](double alpha, const double *qv, double *dots) {
+    double rr0 = 0.0, rr1 = 0.0, rz0 = 0.0, rz1 = 0.0;
     for (int i = 0; i < nlocal; i++) {
       const double *w = pinv + 6 * i;
-      const double *x = in + 3 * i;
-      double *y = out + 3 * i;
-      y[0] = w[0] * x[0] + w[5] * x[1] + w[4] * x[2];
-      y[1] = w[5] * x[0] + w[1] * x[1] + w[3] * x[2];
-      y[2] = w[4] * x[0] + w[3] * x[1] + w[2] * x[2];
-      rr_local += x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
-      rz_local += x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+      u[3 * i] += alpha * p[3 * i];
+      u[3 * i + 1] += alpha * p[3 * i + 1];
+      u[3 * i + 2] += alpha * p[3 * i + 2];
+      // in locals: stored and read back, r would stall on store forwarding
+      const double x0 = r[3 * i] - alpha * qv[3 * i];
+      const double x1 = r[3 * i + 1] - alpha * qv[3 * i + 1];
+      const double x2 = r[3 * i + 2] - alpha * qv[3 * i + 2];
+      const double y0 = w[0] * x0 + w[5] * x1 + w[4] * x2;
+      const double y1 = w[5] * x0 + w[1] * x1 + w[3] * x2;
+      const double y2 = w[4] * x0 + w[3] * x1 + w[2] * x2;
+      r[3 * i] = x0;
+      r[3 * i + 1] = x1;
+      r[3 * i + 2] = x2;
+      z[3 * i] = y0;
+      z[3 * i + 1] = y1;
+      z[3 * i + 2] = y2;
+      rr0 += x0 * x0 + x1 * x1;
+      rr1 += x2 * x2;
+      rz0 += x0 * y0 + x1 * y1;
+      rz1 += x2 * y2;
     }
-    dots[0] = rr_local;
-    dots[1] = rz_local;
+    dots[0] = rr0 + rr1;
+    dots[1] = rz0 + rz1;
   };
   // atoms outside the group keep u = 0: their rows and columns are left out
   const bool whole = group->count(igroup) == atom->natoms;
@@ -162,7 +176,8 @@ void FixSPGOverdamped::implicit_velocity(double *u)
   restrict_to_group(r);
   sums(&bb_local, &bb, 1);
   double local[2], global[2];
-  precondition(r, z, local);
+  for (int k = 0; k < n3; k++) p[k] = q[k] = 0.0;
+  update_residual(0.0, q, local);    // z = P^-1 r and the dots alone
   sums(local, global, 2);
   const double target = cg_tol * cg_tol * bb;
   double rr = global[0], rz = global[1];
@@ -178,17 +193,23 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     it++;
     // q = (I + a K) p
     pair->normal_stiffness_times(p, q);
-    for (int k = 0; k < n3; k++) q[k] = p[k] + a * q[k];
-    restrict_to_group(q);
-    double pq_local = 0.0, pq;
-    for (int k = 0; k < n3; k++) pq_local += p[k] * q[k];
+    double pq0 = 0.0, pq1 = 0.0;
+    for (int k = 0; k < n3; k += 3) {
+      q[k] = p[k] + a * q[k];
+      q[k + 1] = p[k + 1] + a * q[k + 1];
+      q[k + 2] = p[k + 2] + a * q[k + 2];
+      pq0 += p[k] * q[k] + p[k + 1] * q[k + 1];
+      pq1 += p[k + 2] * q[k + 2];
+    }
+    if (!whole) {
+      restrict_to_group(q);
+      pq0 = pq1 = 0.0;
+      for (int k = 0; k < n3; k++) pq0 += p[k] * q[k];
+    }
+    double pq_local = pq0 + pq1, pq;
     sums(&pq_local, &pq, 1);
     const double alpha = rz / pq;
-    for (int k = 0; k < n3; k++) {
-      u[k] += alpha * p[k];
-      r[k] -= alpha * q[k];
-    }
-    precondition(r, z, local);
+    update_residual(alpha, q, local);
     sums(local, global, 2);
     rr = global[0];
     const double beta = global[1] / rz;

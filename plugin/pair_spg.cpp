@@ -52,6 +52,8 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   nmax_lz = 0;
   kblock = nullptr;
   nmax_kblock = 0;
+  kc = nullptr;
+  nkc = maxkc = 0;
   kc_remote = 0;
   store_contacts = 0;
   kc_step = -1;
@@ -72,6 +74,7 @@ PairSPG::~PairSPG()
   memory->destroy(lz_v);
   memory->destroy(lz_w);
   memory->destroy(kblock);
+  memory->sfree(kc);
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
@@ -141,6 +144,7 @@ template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
     double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+    double bi[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // STORE: the diagonal block of K_ii
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
@@ -189,7 +193,7 @@ template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
       if (STORE) {
         const double del[3] = {delx, dely, delz};
         add_contact(i, j, del, pref * rc * SPG::dphi<LAW>(eps, n) * rinv * rinv, nlocal, newton,
-                    remote);
+                    bi, remote);
       }
 
       if (NEAR && slide) {
@@ -233,6 +237,8 @@ template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
     f[3 * i + 0] += fxi;
     f[3 * i + 1] += fyi;
     f[3 * i + 2] += fzi;
+    if (STORE)
+      for (int m = 0; m < 6; m++) kblock[6 * i + m] += bi[m];
   }
 
   if (EVFLAG && eflag_global) {
@@ -461,5 +467,5 @@ double PairSPG::memory_usage()
 {
   return Pair::memory_usage() +
       (double) (nmax_stiff + 6 * nmax_lz + 6 * nmax_kblock) * sizeof(double) +
-      (double) kc.capacity() * sizeof(NormalContact);
+      (double) maxkc * sizeof(NormalContact);
 }

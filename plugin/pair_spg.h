@@ -91,7 +91,8 @@ class PairSPG : public Pair {
     int i, j;
     double del[3], k;
   };
-  std::vector<NormalContact> kc;
+  NormalContact *kc;    // nkc of them, room for maxkc (at least the pairs of the list)
+  int nkc, maxkc;
   int kc_remote;         // 1 if a contact on any processor has a ghost of another one
   int store_contacts;    // 1: the next compute() stores the contacts of K
   bigint kc_step;        // time step of the stored contacts
@@ -103,9 +104,11 @@ class PairSPG : public Pair {
   template <int LAW, int NEAR, int EVFLAG, int STORE = 0> void eval();
   void begin_contacts();
   void end_contacts(int remote);
-  // one contact of K (see NormalContact); remote becomes 1 for a ghost of another processor
+  // one contact of K (see NormalContact); its block k del del^T is added to bi (atom i's,
+  // summed by the caller) and to the block of j or j's owner; remote becomes 1 for a ghost
+  // of another processor
   inline void add_contact(int i, int j, const double *del, double k, int nlocal, int newton,
-                          int &remote)
+                          double *bi, int &remote)
   {
     int target = j;
     if (j >= nlocal) {
@@ -115,10 +118,16 @@ class PairSPG : public Pair {
     const bool to_j = newton || j < nlocal;
     const double b[6] = {k * del[0] * del[0], k * del[1] * del[1], k * del[2] * del[2],
                          k * del[1] * del[2], k * del[0] * del[2], k * del[0] * del[1]};
-    for (int m = 0; m < 6; m++) kblock[6 * i + m] += b[m];
+    for (int m = 0; m < 6; m++) bi[m] += b[m];
     if (to_j)
       for (int m = 0; m < 6; m++) kblock[6 * target + m] += b[m];
-    kc.push_back({i, to_j ? target : ~target, {del[0], del[1], del[2]}, k});
+    NormalContact &c = kc[nkc++];
+    c.i = i;
+    c.j = to_j ? target : ~target;
+    c.del[0] = del[0];
+    c.del[1] = del[1];
+    c.del[2] = del[2];
+    c.k = k;
   }
   template <class F> void each_contact(F &&);
   template <int LAW> void stiffness_sum_law(bool);

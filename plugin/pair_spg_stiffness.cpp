@@ -192,7 +192,17 @@ void PairSPG::begin_contacts()
     memory->create(kblock, 6 * nmax_kblock, "pair:kblock");
   }
   for (int i = 0; i < 6 * nall; i++) kblock[i] = 0.0;
-  kc.clear();
+  // room for every pair of the list, so that eval() stores without checks
+  bigint npairs = 0;
+  for (int ii = 0; ii < list->inum; ii++) npairs += list->numneigh[list->ilist[ii]];
+  if (npairs > maxkc) {
+    if (npairs > MAXSMALLINT)
+      error->one(FLERR, "Pair spg: too many neighbor pairs for the implicit step's contacts");
+    maxkc = static_cast<int>(npairs);
+    kc = static_cast<NormalContact *>(
+        memory->srealloc(kc, (bigint) maxkc * sizeof(NormalContact), "pair:kc"));
+  }
+  nkc = 0;
   // ghosts change only when the lists are rebuilt (atom->map is valid then)
   if (ghost_target_build != neighbor->lastcall) {
     const int nlocal = atom->nlocal;
@@ -228,23 +238,30 @@ template <class U> void PairSPG::each_normal_block(U &&relative, double *w)
   double *const out = kc_remote ? lz_w : w;
   const int nw = kc_remote ? nall : nlocal;
   for (int i = 0; i < 3 * nw; i++) out[i] = 0.0;
-  for (const NormalContact &c : kc) {
+  // the force loop stores the contacts of each atom i together: its sum stays in registers
+  int icur = nkc > 0 ? kc[0].i : 0;
+  double wi[3] = {0.0, 0.0, 0.0};
+  for (int n = 0; n < nkc; n++) {
+    const NormalContact &c = kc[n];
     const int i = c.i;
+    if (i != icur) {
+      for (int k = 0; k < 3; k++) out[3 * icur + k] += wi[k];
+      wi[0] = wi[1] = wi[2] = 0.0;
+      icur = i;
+    }
     const bool to_j = c.j >= 0;
     const int j = to_j ? c.j : ~c.j;
     const double *d = c.del;
     double u[3];
     relative(i, j, d, u);
     const double s = c.k * (d[0] * u[0] + d[1] * u[1] + d[2] * u[2]);
-    out[3 * i + 0] += s * d[0];
-    out[3 * i + 1] += s * d[1];
-    out[3 * i + 2] += s * d[2];
-    if (to_j) {
-      out[3 * j + 0] -= s * d[0];
-      out[3 * j + 1] -= s * d[1];
-      out[3 * j + 2] -= s * d[2];
-    }
+    const double sd[3] = {s * d[0], s * d[1], s * d[2]};
+    for (int k = 0; k < 3; k++) wi[k] += sd[k];
+    if (to_j)
+      for (int k = 0; k < 3; k++) out[3 * j + k] -= sd[k];
   }
+  if (nkc > 0)
+    for (int k = 0; k < 3; k++) out[3 * icur + k] += wi[k];
   if (!kc_remote) return;
   comm_mode = COMM_VEC;
   if (force->newton_pair) comm->reverse_comm(this, 3);
