@@ -52,7 +52,7 @@ shear:
     power5: implicit         # set by the stiffness of the contact network, not by accuracy
     piecewise: implicit      # (bench/bench_integrator.out)
   dt_safety: 0.5             # euler: time step / stability bound of the contacts
-  dt_implicit: 2.5           # implicit: G dt / eta_s, the time step in units of eta_s/G
+  dt_implicit: 5             # implicit: G dt / eta_s, the time step in units of eta_s/G
   strain_step_max: 1.0e-3    # and at most this strain per step
   fphi: 0.01                 # hindered-settling factor of the far-field drag
   chain_rates: true          # each rate starts from the end of the next higher one

@@ -52,7 +52,7 @@ shear:
     power5: implicit
     piecewise: implicit
   dt_safety: 0.5             # euler: time step / stability bound of the contacts
-  dt_implicit: 2.5           # implicit: G dt / eta_s, the time step in units of eta_s/G
+  dt_implicit: 5             # implicit: G dt / eta_s, the time step in units of eta_s/G
   strain_step_max: 1.0e-3
   fphi: 0.01
   chain_rates: true

@@ -67,7 +67,7 @@ enum { INTEGRATOR_EULER = 0, INTEGRATOR_IMPLICIT = 1 };
 
 FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), shear(0), fphi(0.01), eta(1.0), radius(-1.0), safety(0.5),
-    bound(BOUND_LANCZOS), lanczos_iter(40), integrator(INTEGRATOR_EULER), cg_tol(1e-3),
+    bound(BOUND_LANCZOS), lanczos_iter(40), integrator(INTEGRATOR_EULER), cg_tol(1e-2),
     cg_maxiter(1000), cg_iterations(0.0), cg_steps(0), cg_work(nullptr), cg_nmax(0),
     bound_cache(0.0), bound_step(-1), mobility(0.0), dt(0.0), first_run(1),
     affine_check(1), affine_active(0), saved_build_once(0), lamda_hold(nullptr), nhold(0),

@@ -180,8 +180,8 @@ def test_implicit_relaxation_follows_bdf(packing, rng: np.random.Generator) -> N
     measured is the step's own error, the largest error is a few % of the largest
     displacement and halves with dt; between the two finer steps, where the slowest modes
     are well resolved, by a factor within 10% of 2 (a 5% error in the mobility of the
-    right-hand side gives 1.69 there). The default tolerance moves the coarse run by less
-    than a tenth of its error. Forward Euler at the coarse dt blows up within a few steps.
+    right-hand side gives 1.69 there). The default tolerance (1e-2) adds 6% to the coarse
+    run's error. Forward Euler at the coarse dt blows up within a few steps.
     """
     pack = packing(40, seed=2)
     x0 = perturbed(pack, rng)
@@ -213,8 +213,8 @@ def test_implicit_relaxation_follows_bdf(packing, rng: np.random.Generator) -> N
     assert errors[1] < 0.05  # dt = 5 x the bound; measured 0.024
     assert 1.6 < errors[0] / errors[1] < 2.5  # measured 1.77
     assert 1.8 < errors[1] / errors[2] < 2.2  # measured 1.95
-    # the default CG tolerance adds little to the error of the step itself (measured 0.001)
-    assert np.abs(runs[1, None] - runs[1, "1e-10"]).max() / scale < 0.1 * errors[0]
+    # the default CG tolerance adds little to the error of the step itself (measured 0.045)
+    assert np.abs(runs[1, None] - exact).max() / scale < 1.1 * errors[0]
 
     # forward Euler at the coarse dt: 10 x its bound, the stiffest mode grows 19-fold a step
     with perturbed_lammps(pack, x0) as lmp:

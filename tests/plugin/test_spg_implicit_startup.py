@@ -9,12 +9,16 @@ law itself (n = 5, and the piecewise law); G from a quasi-static shear of 1e-4 o
 packing. Two starts: at rest (the packing), where the contacts are soft and Euler's bound
 is larger than the implicit step; and flowing, the steady shear at ten times the rate (the
 start of a campaign run with chain_rates), whose stiffened contacts put the implicit step
-at more than twice Euler's stability bound (four times the step Euler runs at).
+at more than four times Euler's stability bound (eight times the step Euler runs at).
 
-Each sample is labelled with the strain of the box its forces were computed in (fix deform
-moves the box at the end of a step, so that is the step before's), as in.shear does: with
-the step's own strain the implicit curve, 15x fewer steps, would lag by one strain step
-(1e-3 here), 2% of the stress on the rising part of the curve.
+Each sample is labelled as in.shear labels it: the forces of step n are computed after n
+steps of the non-affine motion in the box of n - 1 affine steps (fix deform moves the box
+at the end of a step), and the sample's strain is the midpoint, n - 1/2 steps. Either end
+is a step off for one of the two parts, and at the implicit step, 90x forward Euler's
+reference step, one step shows: from the flowing start, at G dt = 5, the deviation is 1.5%
+(n = 5) and 1.2% (piecewise) labelled n - 1, where the relaxation leads, and 1.8% and 1.7%
+labelled n, where it lags; 0.5% and 0.5% at the midpoint. From rest, where the loading
+follows the box, the midpoint costs up to 0.1% (measured 0.2% and 0.7% there).
 """
 
 from __future__ import annotations
@@ -146,8 +150,8 @@ def startup_curve(datafile, samples, law: str, modulus: float, integrator: str,
     finally:
         lmp.close()
     timestep, sxy = np.loadtxt(samples, unpack=True)
-    box_steps = np.maximum(timestep - 1, 0)  # the box of a sample's forces: the step before's
-    return box_steps * step * rate, sxy, step, bound
+    steps_done = np.maximum(timestep - 0.5, 0)  # the midpoint of a sample's two parts
+    return steps_done * step * rate, sxy, step, bound
 
 
 @pytest.fixture(scope="module")
@@ -174,7 +178,7 @@ def test_implicit_startup_stress_follows_euler(states, reference, tmp_path, law,
     strain, sxy, dt, _ = startup_curve(paths[begin], tmp_path / "implicit.txt", law, modulus,
                                        "implicit", DT_IMPLICIT / divide / modulus)
     if begin == "flowing" and divide == 1:
-        assert dt >= 2 * bound, f"dt = {dt / bound:.2f} x forward Euler's stability bound"
+        assert dt >= 4 * bound, f"dt = {dt / bound:.2f} x forward Euler's stability bound"
     assert np.abs(sxy_ref).max() > 0.0
     window = (strain_ref >= strain[0]) & (strain_ref <= strain[-1])
     deviation = np.abs(np.interp(strain_ref[window], strain, sxy) - sxy_ref[window]).max()

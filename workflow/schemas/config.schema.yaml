@@ -296,7 +296,8 @@ properties:
           Integrator implicit: the time step in units of eta_s / G, the stress relaxation
           time of the packing (G from its statics). The step is stable at any size; its
           bound is accuracy, which follows G dt: the start-up stress of the stiff laws is
-          within 1% of forward Euler's up to G dt = 5 (bench/bench_integrator.out).
+          within 1% of forward Euler's up to G dt = 5 (0.7%; 0.9% at 7;
+          tests/plugin/test_spg_implicit_startup.py, bench/bench_integrator.out).
         type: number
         exclusiveMinimum: 0.0
         maximum: 10.0
