@@ -17,7 +17,8 @@ For each state point (law, phi) of the issue, from seed 1's packing of the defau
      ``dt_implicit``, ``implicit/2`` at half of it (the accuracy check) and ``implicit*2`` at
      twice it (what a larger step would cost in accuracy);
 
-   every step capped by ``strain_step_max`` (1e-3) / gdot, as in in.shear. Steady sigma_xy,
+   every step capped by ``strain_step_max`` (1e-3) / gdot, and the neighbour skin per
+   integrator (0.3, implicit 0.45), as in in.shear. Steady sigma_xy,
    N1, N2 (in units of G) are averaged after the first sixth of the strain, with block-averaged
    standard errors (analysis.steady.block_sem); each is compared with the reference's by
    z = difference / combined standard error (equal: |z| <= 2; of the 45 comparisons, two
@@ -54,6 +55,7 @@ RESULTS = ROOT / "results" / "default"
 STATE_POINTS = [("power5", "power 5", 0.70), ("piecewise", "piecewise", 0.70),
                 ("power1.5", "power 1.5", 0.80)]
 PRESHEAR_RATE_G, RATE_G = 1e-3, 1e-4
+NEIGHBOR_SKIN = {"euler": 0.3, "implicit": 0.45}  # as in.shear sets it per integrator
 
 
 @dataclass
@@ -90,7 +92,6 @@ def setup(lmp, law: str, data: Path, *, triclinic: bool) -> None:
         read_data {data}
         {"change_box all triclinic" if triclinic else ""}
         pair_coeff * *
-        neighbor 0.3 bin
         neigh_modify delay 0 every 1 check yes
         compute pv all pressure NULL virial
         variable sxy equal -c_pv[4]
@@ -116,6 +117,7 @@ def shear(lmp, integrator: str, dt: float, rate: float, steps: int, every: int |
           samples: Path | None) -> float:
     """Shear ``steps`` steps at ``rate``; the loop's wall seconds."""
     lmp.commands_string(f"""
+        neighbor {NEIGHBOR_SKIN[integrator]} bin
         timestep {dt!r}
         fix shear all deform 1 xy erate {rate!r} remap v flip yes
         fix move all spg/overdamped shear yes fphi 0.01 safety 1.0 integrator {integrator}
