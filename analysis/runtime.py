@@ -144,7 +144,7 @@ def shear_job_time_step(config: Mapping[str, Any], rate_estar: float, seed: int,
 
 
 #: The implicit integrator is taken only where its step is at least this many times forward
-#: Euler's: an implicit step costs 2-4 Euler steps (bench/bench_integrator.out; 2-2.5x per
+#: Euler's: an implicit step costs about 3 Euler steps (bench/bench_integrator.out; 2-2.5x per
 #: particle-step in the default campaign's runs), so below it the implicit one cannot win.
 IMPLICIT_MIN_STEP_RATIO = 4.0
 
