@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-from spg_lammps import start
+from spg_lammps import run_lmp, start
 
 from analysis.lammps_plugin import open_lammps, repo_root
 
@@ -186,3 +186,50 @@ def test_implicit_startup_stress_follows_euler(states, reference, tmp_path, law,
         f"G dt = {modulus * dt:.3g}: off by {deviation / np.abs(sxy_ref).max():.4f} of the largest "
         "stress")
 
+
+
+RANKS_SCRIPT = """
+units lj
+atom_style sphere
+boundary p p p
+atom_modify map array
+processors 1 * 1
+pair_style spg {law}
+read_data {datafile}
+pair_coeff * *
+neighbor 0.45 bin
+neigh_modify delay 0 every 1 check yes
+compute pv all pressure NULL virial
+timestep {dt!r}
+fix shear all deform 1 xy erate {rate!r} remap v flip yes
+fix move all spg/overdamped shear yes fphi {fphi} integrator implicit
+fix curve all print {every} "$(step) $(c_pv[4]:%.17g)" file curve.txt screen no
+run {steps}
+"""
+
+
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_implicit_startup_curve_agrees_on_one_and_two_ranks(states, tmp_path, law):
+    """The flowing start-up curve at the campaign's implicit step on 1 and 2 ranks (split
+    along y, so that the CG products need the ghosts of the other rank): equal to 1e-10 of
+    its largest stress. Not bit for bit: the ranks sum forces and dot products in another
+    order (measured 3e-14, n = 5, and 5e-14, piecewise)."""
+    modulus, paths = states(law)
+    rate = RATE_G * modulus
+    dt = min(DT_IMPLICIT / modulus, STRAIN_STEP_MAX / rate)
+    steps = int(round(STRAIN / (rate * dt)))
+    curves = []
+    for ranks in (1, 2):
+        folder = tmp_path / f"ranks{ranks}"
+        folder.mkdir()
+        script = folder / "in.startup"
+        script.write_text(RANKS_SCRIPT.format(law=LAWS[law], datafile=paths["flowing"], dt=dt,
+                                              rate=rate, fphi=FPHI, every=max(2, steps // 100),
+                                              steps=steps))
+        run_lmp(script, ranks=ranks)
+        curves.append(np.loadtxt(folder / "curve.txt", ndmin=2))
+    serial, parallel = curves
+    assert serial.shape[0] > 50
+    np.testing.assert_array_equal(parallel[:, 0], serial[:, 0])
+    difference = np.abs(parallel[:, 1] - serial[:, 1]).max()
+    assert difference <= 1e-10 * np.abs(serial[:, 1]).max()
