@@ -186,7 +186,7 @@ def large_seconds_per_step(law: str, data: Path, integrator: str, dt: float, rat
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--strain", type=float, default=30.0, help="strain of each variant at 1e-4")
-    parser.add_argument("--large-steps", type=int, default=100,
+    parser.add_argument("--large-steps", type=int, default=500,
                         help="steps per variant at N = 9600")
     args = parser.parse_args()
 
