@@ -700,21 +700,36 @@ def fit_herschel_bulkley(
     if yield_fixed_err is not None and yield_fixed is None:
         raise ValueError(f"yield_fixed_err={yield_fixed_err!r}: needs yield_fixed")
     result = _fit_offset_power("herschel_bulkley", rate, y, sigma, yield_fixed, "rate")
-    if yield_fixed_err is None or yield_fixed_err == 0:
+    return _propagate_held_offset(result, "herschel_bulkley", rate, y, sigma, yield_fixed,
+                                  yield_fixed_err, "rate", "yield_fixed_err")
+
+
+def _propagate_held_offset(result: FitResult, model: str, x: Any, y: Any, sigma: Any,
+                           held: float | None, held_err: float | None, x_name: str,
+                           err_name: str) -> FitResult:
+    """``result``, a fit with its offset held at ``held``, with the held value's standard
+    error ``held_err`` propagated into k and m (None or 0: the held value is exact).
+
+    The fit is repeated with the offset at ``held +- held_err``; with D the difference of the
+    (k, m) of the two refits, the covariance becomes cov + (D/2)(D/2)^T (linear propagation
+    by central differences), and the 95% intervals are recomputed from it with the same t
+    quantile. ``fixed_err`` of the result holds ``held_err``.
+    """
+    if held_err is None or held_err == 0:
         return result
-    if not (np.isfinite(yield_fixed_err) and yield_fixed_err > 0):
-        raise ValueError(f"yield_fixed_err={yield_fixed_err!r}: must be finite and >= 0")
-    assert yield_fixed is not None
-    up, down = (_fit_offset_power("herschel_bulkley", rate, y, sigma,
-                                  yield_fixed + sign * yield_fixed_err, "rate")
+    if not (np.isfinite(held_err) and held_err > 0):
+        raise ValueError(f"{err_name}={held_err!r}: must be finite and >= 0")
+    assert held is not None
+    up, down = (_fit_offset_power(model, x, y, sigma, held + sign * held_err, x_name)
                 for sign in (1.0, -1.0))
     half = 0.5 * (up.params - down.params)
     cov = result.cov + np.outer(half, half)
     stderr = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     width = stats.t.ppf(0.975, result.dof) * stderr
+    (name,) = result.fixed
     return dataclasses.replace(
         result, cov=cov, ci95=np.column_stack((result.params - width, result.params + width)),
-        fixed_err={"yield": float(yield_fixed_err)},
+        fixed_err={name: float(held_err)},
     )
 
 
@@ -723,6 +738,7 @@ def fit_master_curve(
     y: np.ndarray,
     sigma: np.ndarray | None = None,
     offset: float | None = None,
+    offset_err: float | None = None,
 ) -> FitResult:
     """Fit a master curve y = offset + k x^m (e.g. sigma/sigma_y = 1 + k (eta_s gdot/G)^m).
 
@@ -736,6 +752,9 @@ def fit_master_curve(
         Shape (n,): standard deviations of y, or None.
     offset
         Hold the offset fixed (1 for sigma / sigma_y); free (>= 0) by default.
+    offset_err
+        Standard error of the held offset, propagated into k and m as
+        :func:`fit_herschel_bulkley` does for ``yield_fixed_err``.
 
     Returns
     -------
@@ -746,7 +765,11 @@ def fit_master_curve(
     ------
     As :func:`fit_herschel_bulkley`.
     """
-    return _fit_offset_power("master_curve", x, y, sigma, offset, "x")
+    if offset_err is not None and offset is None:
+        raise ValueError(f"offset_err={offset_err!r}: needs offset")
+    result = _fit_offset_power("master_curve", x, y, sigma, offset, "x")
+    return _propagate_held_offset(result, "master_curve", x, y, sigma, offset, offset_err, "x",
+                                  "offset_err")
 
 
 def experimental_master_curve(x: np.ndarray) -> np.ndarray:

@@ -751,6 +751,40 @@ def master_data(
     return out.sort_values([*CURVE_KEYS, "quantity", "x"], kind="stable").reset_index(drop=True)
 
 
+def _reduced_quasistatic_yield(lookup: dict[tuple, pd.Series], law: str, phis: np.ndarray,
+                               quantity: str) -> tuple[float, float] | None:
+    """Mean over ``phis`` of the quasi-static yield of ``quantity`` (N1 or -N2) in units of
+    the quasi-static sigma_y, and its standard error; None unless every phi has one.
+
+    Inverse-variance weighted, each value's error from those of both yields; the standard
+    error of the mean is scaled up by the Birge ratio sqrt(chi2 / (n - 1)) where the values
+    scatter beyond their errors (they may vary with phi).
+    """
+    column, sign = QUASISTATIC_YIELD[quantity]
+    values, errors = [], []
+    for phi in phis:
+        row = lookup.get((law, float(_phi_key(phi))))
+        if row is None:
+            return None
+        sigma_y = float(row["sigma_y"])
+        value = sign * float(row[column]) / sigma_y
+        error = np.hypot(float(row[f"{column}_err"]),
+                         value * float(row["sigma_y_err"])) / sigma_y
+        values.append(value)
+        errors.append(error)
+    values_arr, errors_arr = np.asarray(values), np.asarray(errors)
+    if not (values_arr.size and np.all(np.isfinite(values_arr))
+            and np.all(np.isfinite(errors_arr) & (errors_arr > 0))):
+        return None
+    weights = errors_arr**-2
+    mean = float(np.sum(weights * values_arr) / np.sum(weights))
+    stderr = float(np.sum(weights) ** -0.5)
+    if values_arr.size > 1:
+        chi2_red = float(np.sum(weights * (values_arr - mean) ** 2)) / (values_arr.size - 1)
+        stderr *= max(1.0, chi2_red**0.5)
+    return mean, stderr
+
+
 def _combined_source(sources: np.ndarray) -> str:
     """``"quasistatic"`` or ``"free"`` when every curve of a fit used it, else ``"mixed"``."""
     found = set(sources.tolist())
@@ -770,10 +804,15 @@ def fits_master(
     q / sigma_y = yield + k x^m with x and sigma_y from :func:`master_data` (the quasi-static
     sigma_y where it applies and is known, else the resolved free-fit one). For sigma the
     offset ``yield`` is held at 1 (sigma/sigma_y -> 1 as gdot -> 0, exactly so with the
-    quasi-static sigma_y); for N1 and -N2 it is free (the reduced normal-stress yield values
-    N1y~, -N2y~, to compare with the quasi-static N1_y/sigma_y and -N2_y/sigma_y; these vary
-    with phi, so no single one of them is held). Points are weighted by y_err; ordered ones
-    and those with rate_G = eta_s gdot / G above ``rate_G_max`` are left out.
+    quasi-static sigma_y). For N1 and -N2 of curves normalised by the quasi-static sigma_y it
+    is held at the reduced quasi-static yield, the inverse-variance mean over the fit's phi
+    of N1_y/sigma_y (-N2_y/sigma_y), its standard error (scaled by the Birge ratio where the
+    values scatter beyond their errors) propagated into k and m and its 95% interval in
+    yield_lo, yield_hi: left free, the offset went to its bound 0 in about half of these fits
+    of the default campaign, whose normal stresses at the lowest rates are within a few
+    errors of zero. Otherwise (free or mixed normalisations, no quasi-static yield at some
+    phi) it is free. Points are weighted by y_err; ordered ones and those with
+    rate_G = eta_s gdot / G above ``rate_G_max`` are left out.
 
     Parameters
     ----------
@@ -791,12 +830,13 @@ def fits_master(
     pandas.DataFrame
         law, nearfield, mu, scaling, quantity, yield_source (``"quasistatic"``, ``"free"``,
         or ``"mixed"`` when the curves of one fit used different ones), yield, yield_lo,
-        yield_hi (NaN intervals when held), k, k_lo, k_hi, m, m_lo, m_hi, n_points, n_phi,
+        yield_hi (NaN interval for sigma's 1), k, k_lo, k_hi, m, m_lo, m_hi, n_points, n_phi,
         n_rate_cut, rate_G_max (NaN: none), chi2_red, weighted, reason.
     """
     _check_rate_G_max(rate_G_max, flow_mean, "flow_mean")
     rows = []
     keys = ["law", "nearfield", "mu"]
+    lookup = _quasistatic_lookup(quasistatic_mean)
     for scaling in SCALINGS:
         data = master_data(flow_mean, fits_hb, statics, scaling, quasistatic_mean)
         data = data[~data["ordered"].astype(bool)]
@@ -810,15 +850,25 @@ def fits_master(
             if rate_G_max is not None:
                 fast = group["rate_G"].to_numpy(dtype=float) > rate_G_max
             x, y, err = x[keep & ~fast], y[keep & ~fast], err[keep & ~fast]
+            used = keep & ~fast
+            held = (1.0, 0.0) if quantity == "sigma" else None
+            if quantity != "sigma" and set(group["yield_source"]) == {"quasistatic"}:
+                held = _reduced_quasistatic_yield(
+                    lookup, key[0], np.unique(group["phi"].to_numpy()[used]), quantity)
             result = None
             reason = ""
             try:
                 _require_points(x, y, min_points)
-                offset = 1.0 if quantity == "sigma" else None
-                result = _weighted_fit(fit_master_curve, x, y, err, offset=offset)
+                offset, offset_err = held if held is not None else (None, None)
+                result = _weighted_fit(fit_master_curve, x, y, err, offset=offset,
+                                       offset_err=offset_err or None)
             except FitError as error:
                 reason = str(error)
             record = _fit_record(result, ("offset", "k", "m"), reason)
+            if held is not None and quantity != "sigma":
+                low, high = held_interval(held[0], held[1], 1)
+                record |= {"offset": held[0], "offset_lo": float(low),
+                           "offset_hi": float(high)}
             for suffix in ("", "_lo", "_hi"):
                 record[f"yield{suffix}"] = record.pop(f"offset{suffix}")
             if result is not None and "offset" in result.at_bound:
@@ -826,7 +876,6 @@ def fits_master(
             row = dict(zip([*keys, "quantity"], key, strict=True)) | {"scaling": scaling}
             row["yield_source"] = _combined_source(group["yield_source"].to_numpy())
             row |= record
-            used = keep & ~fast
             row["n_phi"] = int(np.unique(group["phi"].to_numpy()[used]).size)
             row["n_rate_cut"] = int(np.sum(fast))
             row["rate_G_max"] = np.nan if rate_G_max is None else float(rate_G_max)

@@ -20,6 +20,7 @@ from synthetic_campaign import (
 )
 
 from analysis import tables
+from analysis.fits import fit_master_curve
 
 
 def row(frame: pd.DataFrame, **where) -> pd.Series:
@@ -343,6 +344,43 @@ def test_master_data_uses_quasistatic_yield(statics, flow, qs_mean):
     master = tables.fits_master(mean, hb, statics, partial)
     assert row(master, law="power1.5", nearfield="none", scaling="G",
                quantity="sigma")["yield_source"] == "mixed"
+
+
+def test_fits_master_holds_normal_stress_yields_at_the_quasistatic_mean(statics, flow,
+                                                                        qs_mean):
+    """N1 and -N2 master fits of quasi-static-normalised curves hold their yield at the
+    inverse-variance mean over phi of N1_y / sigma_y (-N2_y / sigma_y), its standard error
+    scaled by the Birge ratio where the values scatter beyond their errors, and propagate it
+    into k and m: a free offset lands at its bound of 0 wherever the data hardly fix it."""
+    mean = tables.flow_mean(flow)
+    hb = tables.fits_hb(mean, qs_mean)
+    master = tables.fits_master(mean, hb, statics, qs_mean)
+    for law in LAWS:
+        qs = qs_mean[qs_mean["law"] == law]
+        phis = set(mean.loc[(mean["law"] == law) & (mean["nearfield"] == "none"), "phi"])
+        qs = qs[qs["phi"].isin(phis)]
+        for quantity, column, sign in (("N1", "N1_y", 1.0), ("-N2", "N2_y", -1.0)):
+            value = sign * qs[column] / qs["sigma_y"]
+            error = np.hypot(qs[f"{column}_err"], value * qs["sigma_y_err"]) / qs["sigma_y"]
+            weight = error.to_numpy() ** -2
+            expected = np.sum(weight * value) / np.sum(weight)
+            birge = np.sqrt(np.sum(weight * (value - expected) ** 2) / (len(value) - 1))
+            stderr = np.sum(weight) ** -0.5 * max(1.0, birge)
+            for scaling in tables.SCALINGS:
+                r = row(master, law=law, nearfield="none", scaling=scaling, quantity=quantity)
+                assert r["yield"] == pytest.approx(expected, rel=1e-12), (law, quantity)
+                assert r["yield_hi"] - r["yield"] == pytest.approx(1.959964 * stderr, rel=1e-5)
+                assert r["reason"] == ""
+    # the held error widens k's interval against the same yield held exactly
+    held = row(master, law="power3", nearfield="none", scaling="G", quantity="N1")
+    data = tables.master_data(mean, hb, statics, "G", qs_mean)
+    data = data[(data["law"] == "power3") & (data["nearfield"] == "none")
+                & (data["quantity"] == "N1") & ~data["ordered"].astype(bool)]
+    exact = fit_master_curve(data["x"].to_numpy(), data["y"].to_numpy(),
+                             data["y_err"].to_numpy(), offset=held["yield"])
+    assert exact.get("k") == pytest.approx(held["k"], rel=1e-9)
+    low, high = exact.ci95[exact.names.index("k")]
+    assert held["k_hi"] - held["k_lo"] > 1.01 * (high - low)
 
 
 def test_fits_master_with_quasistatic_yield(statics, flow, qs_mean):
