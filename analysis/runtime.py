@@ -34,7 +34,7 @@ START_SECONDS = 1.0
 SHEAR_PARTICLE_STEP = 1.5e-7
 SHEAR_PARTICLE_STEP_NEARFIELD = 2.1e-7
 #: The same for the implicit integrator, whose steps also store the contact stiffness and
-#: solve a linear system by CG: about 4 Euler steps (bench/bench_integrator.out, N = 200).
+#: solve a linear system by CG: 3-4 Euler steps (bench/bench_integrator.out, N = 200).
 SHEAR_PARTICLE_STEP_IMPLICIT = 6.0e-7
 #: One-core seconds per particle and relaxation iteration of a quasi-static run (0.9-1.6e-7).
 QS_PARTICLE_ITERATION = 1.2e-7

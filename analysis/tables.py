@@ -849,26 +849,26 @@ def fits_master(
             fast = np.zeros(len(group), dtype=bool)
             if rate_G_max is not None:
                 fast = group["rate_G"].to_numpy(dtype=float) > rate_G_max
-            x, y, err = x[keep & ~fast], y[keep & ~fast], err[keep & ~fast]
             used = keep & ~fast
-            held = (1.0, 0.0) if quantity == "sigma" else None
+            x, y, err = x[used], y[used], err[used]
+            offset, offset_err = (1.0, None) if quantity == "sigma" else (None, None)
             if quantity != "sigma" and set(group["yield_source"]) == {"quasistatic"}:
                 held = _reduced_quasistatic_yield(
                     lookup, key[0], np.unique(group["phi"].to_numpy()[used]), quantity)
+                if held is not None:
+                    offset, offset_err = held
             result = None
             reason = ""
             try:
                 _require_points(x, y, min_points)
-                offset, offset_err = held if held is not None else (None, None)
                 result = _weighted_fit(fit_master_curve, x, y, err, offset=offset,
-                                       offset_err=offset_err or None)
+                                       offset_err=offset_err)
             except FitError as error:
                 reason = str(error)
             record = _fit_record(result, ("offset", "k", "m"), reason)
-            if held is not None and quantity != "sigma":
-                low, high = held_interval(held[0], held[1], 1)
-                record |= {"offset": held[0], "offset_lo": float(low),
-                           "offset_hi": float(high)}
+            if offset_err is not None:  # the held value's 95% interval (normal quantile)
+                low, high = held_interval(offset, offset_err, 1)
+                record |= {"offset": offset, "offset_lo": float(low), "offset_hi": float(high)}
             for suffix in ("", "_lo", "_hi"):
                 record[f"yield{suffix}"] = record.pop(f"offset{suffix}")
             if result is not None and "offset" in result.at_bound:
