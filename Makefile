@@ -1,6 +1,7 @@
 # Set-up and entry points. `make run` runs the default campaign, `make test`
 # the test suite; both create the virtual environment and build the plugin
-# first, and do nothing twice.
+# first, and do nothing twice. `make run CONFIG=config/smoke.yaml` runs another
+# campaign's config, `CORES=N` on N cores.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -32,7 +33,7 @@ plugin: $(PLUGIN)
 setup: $(BIN)/.installed $(PLUGIN)
 
 run: setup
-	$(BIN)/snakemake --cores $(CORES)
+	$(BIN)/snakemake --cores $(CORES) $(if $(CONFIG),--configfile $(CONFIG) --replace-workflow-config)
 
 report: setup
 	$(BIN)/snakemake --cores $(CORES) --report results/report.html

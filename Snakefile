@@ -1,5 +1,5 @@
 # Flow of soft particle glasses: from packings to master curves.
-# See README.md; the physics is specified in MODEL.md of the project.
+# See README.md; the physics is stated in docs/model.md.
 from snakemake.utils import min_version, validate
 
 min_version("9.0")
@@ -22,6 +22,21 @@ include: "workflow/rules/shear.smk"
 include: "workflow/rules/aggregate.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/progress.smk"
+
+
+# what the user sees: the progress line (logs/<campaign>/progress.txt), the summary
+# (logs/<campaign>/summary.txt), where the logs are
+onstart:
+    start_progress()
+
+
+onsuccess:
+    summary.on_success(RESULTS, LOGS, all_tables() + all_figures())
+
+
+onerror:
+    summary.on_error(LOGS, log)
 
 
 rule all:

@@ -11,12 +11,14 @@ Formats
   and the deformation table of ``in.statics`` (:func:`read_statics_protocol`).
 - JSON, CSV tables and figures (PNG + PDF).
 
-Every writer is atomic: it writes a temporary file in the destination folder and moves it into
-place with :func:`os.replace`, so an interrupted job never leaves a half-written output behind.
+Every writer is atomic and durable: it writes a temporary file in the destination folder, syncs
+it to disk, moves it into place with :func:`os.replace` and syncs the folder, so an interrupted
+job never leaves a half-written output behind, and a lost node none that is named but empty.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import re
@@ -68,9 +70,30 @@ _PREFIXES = ("v_", "c_", "f_")
 # --------------------------------------------------------------------------------------------
 
 
+def fsync_file(path: PathLike) -> None:
+    """Flush the file ``path`` (written and closed by anyone, LAMMPS or HDF5) to disk."""
+    with open(path, "rb") as handle:
+        os.fsync(handle.fileno())
+
+
+def fsync_dir(path: PathLike) -> None:
+    """Flush the folder ``path`` to disk: its entries as they are now, after a rename, a new
+    file or a deletion (a rename is durable only once its folder is synced). File systems
+    that cannot sync a folder (EINVAL) are skipped."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    except OSError as error:
+        if error.errno not in (errno.EINVAL, errno.ENOTSUP):
+            raise
+    finally:
+        os.close(fd)
+
+
 @contextmanager
 def _atomic_path(path: PathLike) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; move it onto ``path`` if the block succeeds."""
+    """Yield a temporary path next to ``path``; if the block succeeds, sync it, move it onto
+    ``path`` and sync the folder."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
@@ -78,18 +101,18 @@ def _atomic_path(path: PathLike) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        fsync_file(tmp_path)  # on disk before the rename: a lost node leaves the old file
         os.replace(tmp_path, target)
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+    fsync_dir(target.parent)  # the rename itself on disk
 
 
 def _atomic_text(path: PathLike, write: Callable[[IO[str]], None]) -> Path:
     with _atomic_path(path) as tmp:
         with open(tmp, "w", encoding="utf-8", newline="") as handle:
             write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())  # on disk before the rename: a lost node leaves the old file
     return Path(path)
 
 
@@ -249,7 +272,8 @@ def write_timeseries(
     Scalars (int, float, str, bool) are stored as they are; anything else (nested dicts such as
     the config, lists, None) as a JSON string, and the file attribute ``json_attrs`` lists
     those keys so that :func:`read_timeseries` decodes them back. The column order is kept in
-    the file attribute ``columns``. The write is atomic.
+    the file attribute ``columns``. The write is atomic, and the file and its folder are
+    synced to disk before it returns (a caller may then delete what it was made from).
 
     Parameters
     ----------

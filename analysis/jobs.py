@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis import checkpoint
+from analysis import checkpoint, runtime
 from analysis.io import read_lammps_columns, write_text, write_timeseries
 from analysis.lammps_plugin import open_lammps
 from analysis.provenance import software_versions
@@ -91,6 +91,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
                         help="fixed steady window: the last STRAIN_WINDOW strain units")
     parser.add_argument("--strain-transient-min", type=float, default=0.0,
                         help="the steady window never starts before this strain")
+    parser.add_argument("--plan", help="JSON: what the run's plan is made from when the job "
+                        "starts (shear: analysis.runtime.shear_plan; quasistatic: its chunks)")
+    parser.add_argument("--code-hash", default="",
+                        help="hash of the code that decides the result (analysis/codehash.py)")
     args = parser.parse_args(argv)
     if args.job in ("shear", "quasistatic"):
         if not (args.outdir and args.h5):
@@ -106,8 +110,36 @@ def check_stop_rule(args: argparse.Namespace) -> None:
                  strain_transient_min=args.strain_transient_min)
 
 
+def make_plan(args: argparse.Namespace) -> list[list[str]]:
+    """The run's plan from ``--plan``, made now that the files it reads exist (the statics'
+    modulus, the previous rate's end state): sets ``args.chunk_strain`` and ``args.planned``
+    (the HDF5 attributes of the plan) and returns the LAMMPS variables it sets."""
+    args.planned = {}
+    if not args.plan:
+        return []
+    request = json.loads(args.plan)
+    if args.job == "quasistatic":
+        args.chunk_strain = runtime.quasistatic_chunk_strain(**request)
+        return []
+    plan = runtime.shear_plan(**request)
+    args.chunk_strain = plan.chunk_strain
+    rate = format(plan.rate_estar, ".10g")
+    args.planned = {"rate_Estar": float(rate), "G": plan.modulus,
+                    "integrator": plan.integrator, "dt_factor": plan.dt_factor,
+                    "expected_seconds": plan.seconds}
+    return [
+        ["rate", rate],
+        ["integrator", plan.integrator],
+        ["dt_factor", str(plan.dt_factor)],
+        # the implicit step's time step is in units of eta_s / G
+        ["modulus", format(plan.modulus, ".10g") if plan.integrator == "implicit" else "0"],
+        ["strain_restart", format(plan.chunk_strain, ".10g")],
+    ]
+
+
 def signature(args: argparse.Namespace) -> str:
-    """Hash of the start file and of every argument: a checkpoint belongs to this run only."""
+    """Hash of the start file and of every argument, the plan and the code hash among them:
+    a checkpoint belongs to this run of this code only."""
     digest = hashlib.sha256()
     if args.start:
         digest.update(Path(args.start).read_bytes())
@@ -205,6 +237,8 @@ def _write_h5(args: argparse.Namespace, frame: pd.DataFrame, verdict: SteadyStat
               extra: dict[str, Any], units: dict[str, str] | None = None) -> None:
     attrs = {
         **json.loads(args.attrs),
+        **args.planned,
+        "code_hash": args.code_hash,
         **_verdict_attrs(verdict),
         **extra,
         "stop_rule": {"precision": args.precision, "strain_steady_min": args.strain_steady_min,
@@ -232,36 +266,47 @@ def run_shear(session: Session, args: argparse.Namespace,
     chunk = max(1, math.ceil(args.chunk_strain / (rate * dt) - 1e-9))
     nmax = math.ceil(args.strain_max / (rate * dt) - 1e-9)
     start, step0 = time.monotonic(), session.step
-    if resumed:
-        session.say(f"shear: resumed from the checkpoint at step {session.step}"
-                    f" (strain {session.value('v_strain'):.4f})")
-    bound = None
-    while True:
-        if session.step < nmax:
-            session(f"run {min(chunk, nmax - session.step)}")
-            # forward Euler's bound in this state, whatever the integrator, taken before the
-            # checkpoint: write_restart rebuilds the ghosts, and the bound would then use the
-            # stale neighbour lists (up to 30% off)
-            bound = session.value("f_move[2]")
-            save()
+
+    def judge() -> tuple[pd.DataFrame, SteadyState]:
         frame = read_lammps_columns(outdir / checkpoint.SAMPLES, step_column="TimeStep")
         verdict = _rule(args, frame["strain"].to_numpy(), frame["sigma_xy"].to_numpy(),
                         at_end=session.step >= nmax)
         _progress(session, args, start, frame["strain"].iloc[-1], frame["sigma_xy"].iloc[-1],
                   verdict, session.step - step0, nmax - session.step)
-        if verdict.stop or session.step >= nmax:
-            break
-        # the next chunk starts from the checkpoint just written, as a resumed run would
+        return frame, verdict
+
+    verdict = None
+    if resumed:
+        session.say(f"shear: resumed from the checkpoint at step {session.step}"
+                    f" (strain {session.value('v_strain'):.4f})")
+        # the rule first: a run killed after its last checkpoint, while it finished, stops
+        # where the uninterrupted one did instead of running one chunk more
+        frame, verdict = judge()
+
+    def reread() -> None:
+        """Continue from the checkpoint just written, as a resumed run would."""
         restart = outdir / checkpoint.restart_name(session.step)
         session("clear")
         session.set("resume", "1")
         session.set("restart_file", str(restart))
         session.file(args.input)
-    # the next rate starts here: its runtime estimate and its choice of integrator use the bound
-    if bound is None:  # resumed at its end: no run yet in this process
-        session("run 0 post no")
-        bound = session.value("f_move[2]")
-    extra = {"dt": dt, "dt_stable_end": bound}
+
+    while verdict is None or not (verdict.stop or session.step >= nmax):
+        if session.step > step0:
+            reread()
+        session(f"run {min(chunk, nmax - session.step)}")
+        save()
+        frame, verdict = judge()
+    # the next rate starts from this end state, and its runtime estimate and choice of
+    # integrator use forward Euler's bound in it (whatever this run's integrator): both taken
+    # from the last checkpoint re-read, as a run resumed at its end takes them (read_restart
+    # changes the last bit of the coordinates, which Coulomb friction amplifies), and after a
+    # fresh neighbour build (write_restart rebuilds the ghosts under the old lists: the bound
+    # was up to 30% off)
+    if session.step > step0:
+        reread()
+    session("run 0 post no")
+    extra = {"dt": dt, "dt_stable_end": session.value("f_move[2]")}
     _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, extra)
 
 
@@ -311,12 +356,16 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
         session(relax_setup)
         session(relax_step)
         rows.append(_qs_sample(session, 0, 0.0))
+        _check_relaxed(session, 0, 0.0)
     chunk = max(1, round(args.chunk_strain / dgamma))
     nmax = math.ceil(args.strain_max / dgamma - 1e-9)
     start, k0 = time.monotonic(), len(rows) - 1
+    # a resumed run judges its checkpoint's samples first: killed after its last checkpoint,
+    # while it finished, it stops where the uninterrupted one did
+    judge_first = resumed is not None
     while True:
         k = len(rows) - 1
-        if k < nmax:
+        if k < nmax and not judge_first:
             session(relax_setup)  # renewed per chunk, so that a resumed run sets up alike
             first = k + 1
             for k in range(first, min(first - 1 + chunk, nmax) + 1):
@@ -327,8 +376,10 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
                 session("reset_timestep 0")
                 session(relax_step)
                 rows.append(_qs_sample(session, k, k * dgamma))
+                _check_relaxed(session, k, k * dgamma)
             session(f"reset_timestep {k}")
             save(_rows_text(rows))
+        judge_first = False
         data = np.asarray(rows)
         verdict = _rule(args, data[:, 1], data[:, 5], at_end=k >= nmax)
         _progress(session, args, start, data[-1, 1], data[-1, 5], verdict, k - k0, nmax - k)
@@ -349,6 +400,20 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
     }
     _finish(session, args, f"quasistatic: done, {k} steps", frame, verdict, extra,
             units=QUASISTATIC_UNITS)
+
+
+def _check_relaxed(session: Session, k: int, strain: float) -> None:
+    """Fail (JobFailed) if the relaxation of step ``k`` stopped above its force tolerance: at
+    its iteration cap or a line-search failure, an unrelaxed state would enter sigma_y."""
+    fnorm, ftol = session.value("fnorm"), session.value("v_ftol_now")
+    if not fnorm <= ftol * (1.0 + 1e-9):
+        raise JobFailed(
+            f"the relaxation of quasi-static step {k} (strain {strain:.4f}) stopped at net "
+            f"force {fnorm:.3e} above its tolerance {ftol:.3e} after "
+            f"{session.step} iterations (cap {session.value('v_relax_iterations'):.0f}): "
+            "raise quasistatic.ftol_rel or try another quasistatic.relax; the run's last "
+            "checkpoint is kept"
+        )
 
 
 def _qs_sample(session: Session, k: int, strain: float) -> list[float]:
@@ -375,13 +440,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.job in ("shear", "quasistatic"):
             check_stop_rule(args)  # before any compute is spent
+        planned = make_plan(args)  # before the signature: the plan is part of it
         resumed, notes = None, []
         if args.outdir:
             outdir = Path(args.outdir)
             if (outdir / checkpoint.MANIFEST).exists():
                 resumed, notes = checkpoint.usable(outdir, signature(args))
             outdir.mkdir(parents=True, exist_ok=True)
-        session = Session([*args.var, *_resume_variables(args, resumed)])
+        session = Session([*args.var, *planned, *_resume_variables(args, resumed)])
+        if args.planned:
+            session.say(f"{args.job}: plan " + ", ".join(f"{key} {value:.6g}"
+                        if isinstance(value, float) else f"{key} {value}"
+                        for key, value in args.planned.items()))
         for note in notes:
             session.say(f"{args.job}: {note}")
         if notes:

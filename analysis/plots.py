@@ -1,7 +1,14 @@
 """Figures of the paper from the campaign tables (see :mod:`analysis.tables`).
 
-Conventions: one colour and one marker per volume fraction (viridis over the phi present),
-seed means with error bars of one standard deviation over seeds, fitted curves (gid ``"fit"``)
+Conventions: one colour and one marker per volume fraction (viridis over the phi present) in
+the flow and master curves, a fixed one per force law (:data:`LAW_STYLES`) in the statics and
+yield-stress figures. Points are seed means; their error bars are one standard deviation over
+the seeds (ddof=1, the ``_std`` columns; no bar for a single seed) in the statics and
+flow-curve figures (Figs. 2-5), the standard error of the seed mean combined with that of
+sigma_y (``y_err`` of :func:`analysis.tables.master_data`) in the master curves (Figs. 6, 7),
+and 95% intervals in the yield-stress figure (Fig. S2); on log axes a lower bar that would
+reach zero ends at 5% of its point's value, and points that are not positive are not drawn.
+Fitted curves (gid ``"fit"``)
 dashed, or dash-dotted for a Herschel-Bulkley fit whose yield is free where a quasi-static one
 could not be used, the experimental microgel master curve solid grey (gid ``"experiment"``),
 log axes for flow curves. The quasi-static (zero-rate) value of a flow curve is a hollow star
@@ -271,7 +278,8 @@ def _span(x: np.ndarray, log: bool = True, n: int = 100) -> np.ndarray:
 
 def plot_modulus(statics: pd.DataFrame, fits_statics: pd.DataFrame | None = None,
                  ax: Axes | None = None, laws: Sequence[str] | None = None) -> Axes:
-    """G versus phi (mean +- std over seeds), one colour per law, with the G fit dashed.
+    """G versus phi (mean +- standard deviation over seeds), one colour per law, with the G fit
+    dashed.
 
     The fit drawn is ``G_fixed`` (exponent n - 1/2) where it succeeded, else ``G_free``.
     """
@@ -304,14 +312,16 @@ def plot_modulus(statics: pd.DataFrame, fits_statics: pd.DataFrame | None = None
 def plot_contacts(statics: pd.DataFrame, fits_statics: pd.DataFrame | None = None,
                   ax: Axes | None = None, column: str = "Z_no_rattlers",
                   quantity: str = "Z_iso") -> Axes:
-    """Z (without rattlers by default) versus phi per law, with the Z fit dashed."""
+    """Z (without rattlers by default) versus phi per law (mean +- standard deviation over
+    seeds), with the Z fit dashed (Z_c held at 6 by default)."""
     return _plot_static(statics, fits_statics, ax, column, quantity,
                         r"$Z$" if column == "Z" else r"$Z$ (no rattlers)")
 
 
 def plot_overlap(statics: pd.DataFrame, fits_statics: pd.DataFrame | None = None,
                  ax: Axes | None = None) -> Axes:
-    """Mean overlap eps versus phi per law, with the linear fit dashed."""
+    """Mean overlap eps versus phi per law (mean +- standard deviation over seeds), with the
+    linear fit dashed."""
     return _plot_static(statics, fits_statics, ax, "eps_mean", "eps", r"$\langle\epsilon\rangle$")
 
 
@@ -338,14 +348,16 @@ def _plot_static(statics: pd.DataFrame, fits_statics: pd.DataFrame | None, ax: A
 
 
 def fig2_modulus(statics: pd.DataFrame, fits_statics: pd.DataFrame) -> Figure:
-    """Paper Fig. 2: G versus phi for each power law, with the fits (one panel)."""
+    """Paper Fig. 2: G versus phi for each power law, with the fits (one panel); error bars
+    one standard deviation over seeds."""
     fig, axes = _grid(1, 1)
     plot_modulus(statics, fits_statics, ax=axes[0, 0])
     return fig
 
 
 def fig3_contacts(statics: pd.DataFrame, fits_statics: pd.DataFrame) -> Figure:
-    """Paper Fig. 3: Z and eps versus phi for each law, with the fits (two panels)."""
+    """Paper Fig. 3: Z and eps versus phi for each law, with the fits (two panels); error
+    bars one standard deviation over seeds."""
     fig, axes = _grid(1, 2)
     plot_contacts(statics, fits_statics, ax=axes[0, 0])
     plot_overlap(statics, fits_statics, ax=axes[0, 1])
@@ -416,6 +428,9 @@ def plot_flow_curve(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quant
                     quasistatic_mean: pd.DataFrame | None = None) -> Axes:
     """One quantity (sigma, N1 or -N2) versus eta_s gdot / E*, one series per phi, with HB fits.
 
+    Points are the seed means of ``flow_mean`` with error bars of one standard deviation over
+    the seeds (``_std``; the fits are weighted by the standard errors ``_err`` instead).
+
     Parameters
     ----------
     flow_mean
@@ -481,7 +496,8 @@ def fig4_nearfield(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None = None,
     of (law, phi), marked once, and their fits hold it where they can. Bottom row: at the phi
     closest to ``phi_mu`` among the sliding-friction runs, one series per mu (mu = 0 is the
     run without near-field drag); Coulomb friction persists at zero rate, so the fits of
-    mu > 0 keep a free yield (said in the legend title).
+    mu > 0 keep a free yield (said in the legend title). Error bars: one standard deviation
+    over seeds.
     """
     fig, axes = _grid(2, 3)
     for j, quantity in enumerate(tbl.FLOW_QUANTITIES):
@@ -536,7 +552,8 @@ def fig5_flow_curves(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None = Non
 
     One row per power law present (n = 1.5, 3, 5), columns sigma, N1, -N2; nearfield "none".
     With ``quasistatic_mean``, each curve's quasi-static value is marked at its left; the fits
-    drawn hold the yield at it where they can (see :func:`plot_flow_curve`).
+    drawn hold the yield at it where they can (see :func:`plot_flow_curve`). Error bars: one
+    standard deviation over seeds.
     """
     laws = _power_laws(flow_mean["law"]) if len(flow_mean) else []
     fig, axes = _grid(max(len(laws), 1), 3)
@@ -562,6 +579,9 @@ def plot_master(master: pd.DataFrame, fits_master: pd.DataFrame | None, quantity
                 law: str, scaling: str = "G", nearfield: str = "none",
                 ax: Axes | None = None, experimental: bool | None = None) -> Axes:
     """Reduced quantity versus reduced rate for one law, one series per phi, master fit dashed.
+
+    Error bars: ``y_err`` of :func:`analysis.tables.master_data`, the standard error of the seed
+    mean combined with the standard error of the sigma_y that normalises the curve.
 
     Parameters
     ----------
@@ -617,7 +637,8 @@ def fig6_master_curves(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame,
 
     sigma_y is the quasi-static yield stress of (law, phi) from ``quasistatic_mean`` where it
     is known, else the resolved free-fit one (:func:`analysis.tables.master_data`); each row's
-    title says which.
+    title says which. Error bars: the standard error of the seed mean combined with that of
+    sigma_y (:func:`plot_master`).
     """
     return _master_figure(flow_mean, fits_hb, fits_master, statics, "G", None,
                           quasistatic_mean)
@@ -628,7 +649,7 @@ def fig7_alt_scaling(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame,
                      law: str = "power1.5",
                      quasistatic_mean: pd.DataFrame | None = None) -> Figure:
     """Paper Fig. 7: the collapse versus eta_s gdot/(gamma_y^2 E*), gamma_y = sigma_y / G, for
-    one law (n = 1.5), sigma_y as in :func:`fig6_master_curves`."""
+    one law (n = 1.5), sigma_y and error bars as in :func:`fig6_master_curves`."""
     return _master_figure(flow_mean, fits_hb, fits_master, statics, "gamma_y", [law],
                           quasistatic_mean)
 
@@ -682,6 +703,11 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
                       ax: Axes | None = None, nearfield: str = "none",
                       quasistatic_mean: pd.DataFrame | None = None) -> Axes:
     """sigma_y versus phi - phi_c per law, error bars 95% intervals.
+
+    The quasi-static sigma_y is the seed mean of the quasi-static runs' steady means of sigma_xy
+    (``quasistatic_mean``), the value held in the ``yield_source="quasistatic"`` HB fits; its
+    interval is +- 1.96 of its standard error. A free HB yield's interval is the fit's 95%
+    confidence interval (Student's t).
 
     With ``quasistatic_mean``: the quasi-static sigma_y (filled, interval
     :func:`analysis.tables.held_interval`) and, beside it (hollow, phi - phi_c x 1.04), the
@@ -761,7 +787,8 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
 def figS2_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
                        quasistatic_mean: pd.DataFrame | None = None) -> Figure:
     """Supplementary figure: sigma_y versus phi - phi_c for each law (one panel): the
-    quasi-static values with the free-fit ones beside them (:func:`plot_yield_stress`)."""
+    quasi-static values with the free-fit ones beside them, error bars 95% intervals
+    (:func:`plot_yield_stress`)."""
     fig = Figure(figsize=(PANEL_SIZE[0] * 1.8, PANEL_SIZE[1]), layout="constrained")
     plot_yield_stress(fits_hb, fits_statics, ax=fig.add_subplot(),
                       quasistatic_mean=quasistatic_mean)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -181,3 +182,61 @@ def quasistatic_job_seconds(config: Mapping[str, Any], seed: int,
     modulus = json.loads(Path(modulus_file).read_text())["G"]
     return quasistatic_seconds(config["n_particles"], qs["strain_max"], qs["dgamma"], modulus,
                                packing_stability(modulus_file, seed))
+
+
+# --------------------------------------------------------------------------------------------
+# The plan of a run, made when its job starts (analysis/jobs.py): the files it reads (the
+# statics' modulus.json, the previous rate's stress.h5) exist only then, so no input, param
+# or resource function of the workflow may open them while the DAG is built
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ShearPlan:
+    """How a shear run runs: its rate, integrator, time-step factor, checkpoint spacing."""
+
+    rate_estar: float  #: applied rate eta_s gdot / E*
+    modulus: float  #: G of the run's (law, phi), E*
+    integrator: str  #: euler or implicit
+    dt_factor: float  #: dt_safety (euler) or dt_implicit (implicit)
+    chunk_strain: float  #: strain between checkpoints and stop-rule checks
+    seconds: float  #: expected one-core seconds to strain_max
+
+
+def modulus_of(modulus_file: str | Path, needed_for: str) -> float:
+    """The modulus G (E*) that the statics recorded in ``modulus_file``; ValueError unless > 0."""
+    modulus = json.loads(Path(modulus_file).read_text())["G"]
+    if not modulus > 0:
+        raise ValueError(
+            f"the modulus G in {modulus_file} is {modulus}: every stretch axis of every seed "
+            f"rearranged plastically, so {needed_for} cannot be set; use smaller statics.ddelta"
+        )
+    return float(modulus)
+
+
+def shear_plan(config: Mapping[str, Any], law: str, nearfield: str, rate: float,
+               rate_units: str, seed: int, modulus_file: str | Path,
+               previous: str | Path | None = None) -> ShearPlan:
+    """The plan of one shear run of the campaign ``config`` (its ``n_particles``, ``shear``
+    and ``jobs`` sections), at ``rate`` in ``rate_units`` (G: eta_s gdot / G; Estar)."""
+    shear = config["shear"]
+    modulus = modulus_of(modulus_file, "the run's rate and time step")
+    rate_estar = rate * modulus if rate_units == "G" else rate
+    chosen = shear_integrator(config, law, nearfield, rate_estar, seed, modulus_file, previous)
+    seconds = shear_job_seconds(config, rate_estar, nearfield, seed, modulus_file, previous,
+                                integrator=chosen)
+    return ShearPlan(
+        rate_estar=rate_estar, modulus=modulus, integrator=chosen,
+        dt_factor=shear["dt_implicit"] if chosen == "implicit" else shear["dt_safety"],
+        chunk_strain=chunk_strain(shear["strain_max"], seconds, shear["strain_restart"],
+                                  config["jobs"]["checkpoint_minutes"]),
+        seconds=seconds,
+    )
+
+
+def quasistatic_chunk_strain(config: Mapping[str, Any], seed: int,
+                             modulus_file: str | Path) -> float:
+    """Strain between the checkpoints of a quasi-static run of the campaign ``config``."""
+    qs = config["quasistatic"]
+    return chunk_strain(qs["strain_max"], quasistatic_job_seconds(config, seed, modulus_file),
+                        qs["strain_restart"], config["jobs"]["checkpoint_minutes"])

@@ -1,7 +1,7 @@
 """Linearly implicit Euler (`integrator implicit`) against forward Euler in steady shear.
 
-Usage (from the repository, after ``make run`` has made the default campaign's packings and
-moduli)::
+Usage (from the repository, after the default campaign's packings and moduli of the state
+points below are made: ``make run``, or only them, as the script says when they are missing)::
 
     .venv/bin/python bench/bench_integrator.py > bench/bench_integrator.out
 
@@ -38,6 +38,7 @@ import argparse
 import json
 import os
 import platform
+import sys
 import tempfile
 import time
 from dataclasses import dataclass
@@ -129,13 +130,37 @@ def shear(lmp, integrator: str, dt: float, rate: float, steps: int, every: int |
     return time.perf_counter() - start
 
 
+def packing_file(key: str, phi: float) -> Path:
+    """Seed 1's packing of the default campaign at (law, phi)."""
+    return RESULTS / "packings" / f"law~{key}" / "seed~1" / f"phi~{phi:g}" / "packing.data"
+
+
+def modulus_file(key: str, phi: float) -> Path:
+    """The default campaign's modulus G (seed mean of its statics) at (law, phi)."""
+    return RESULTS / "statics" / f"law~{key}" / f"phi~{phi:g}" / "modulus.json"
+
+
+def require_campaign_files() -> None:
+    """Stop at once, saying what to run, unless the default campaign's files it starts from
+    (packing and modulus of every state point) are there, as on a fresh clone they are not."""
+    needed = [f(key, phi) for key, _, phi in STATE_POINTS for f in (modulus_file, packing_file)]
+    missing = [str(path.relative_to(ROOT)) for path in needed if not path.is_file()]
+    if missing:
+        sys.exit(
+            "bench/bench_integrator.py starts from the default campaign's packings (seed 1) and "
+            "moduli at its state points, and these are missing:\n  " + "\n  ".join(missing)
+            + "\nMake them first, from the repository (Snakemake builds only them and what "
+            "they need):\n  .venv/bin/snakemake --cores 2 " + " ".join(missing)
+            + "\nor run the whole default campaign with `make run`."
+        )
+
+
 def preshear(key: str, law: str, phi: float, modulus: float, out: Path, strain_step_max: float,
              strain: float = 1.5) -> Path:
     """The steady state at eta_s gdot / G = 1e-3, written to a data file."""
     lmp = open_lammps()
     try:
-        setup(lmp, law, RESULTS / "packings" / f"law~{key}" / "seed~1" / f"phi~{phi:g}" /
-              "packing.data", triclinic=True)
+        setup(lmp, law, packing_file(key, phi), triclinic=True)
         rate = PRESHEAR_RATE_G * modulus
         done = 0.0
         while done < strain - 1e-9:
@@ -189,6 +214,7 @@ def main() -> None:
     parser.add_argument("--large-steps", type=int, default=500,
                         help="steps per variant at N = 9600")
     args = parser.parse_args()
+    require_campaign_files()
 
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     shear_cfg = config["shear"]
@@ -209,8 +235,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
         for key, law, phi in STATE_POINTS:
-            modulus = json.loads((RESULTS / "statics" / f"law~{key}" / f"phi~{phi:g}" /
-                                  "modulus.json").read_text())["G"]
+            modulus = json.loads(modulus_file(key, phi).read_text())["G"]
             data = preshear(key, law, phi, modulus, out, strain_step_max)
             runs = [variant_run(name, integ, safety, law, data, modulus, args.strain,
                                 strain_step_max, out) for name, integ, safety in variants]

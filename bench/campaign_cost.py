@@ -52,6 +52,17 @@ def machine_line() -> str:
     return f"date {now}; machine {cpu}, nproc {os.cpu_count()}, load average {load}"
 
 
+def run_campaign_first(what: str, config_file: str, root: Path) -> SystemExit:
+    """The exit of a script whose measured campaign has not run (or not finished) in ``root``:
+    what is missing and the command that makes it."""
+    directory = "" if root.resolve() == REPO else f" --directory {root}"
+    return SystemExit(
+        f"{what}: run the measured campaign first, from the repository:\n"
+        f"  .venv/bin/snakemake --cores 2 --configfile {config_file}{directory}\n"
+        "(for the default campaign, config/config.yaml: `make run`)"
+    )
+
+
 def _wildcards(parts: tuple[str, ...]) -> dict[str, str]:
     return dict(part.split("~", 1) for part in parts if "~" in part)
 
@@ -208,7 +219,8 @@ def main() -> None:
     runs = measured_shear_runs(results, logs, measured["shear"]["strain_step_max"], moduli)
     qs_runs = measured_quasistatic_runs(results, logs, bench)
     if not runs or not qs_runs:
-        raise SystemExit(f"no finished shear or quasi-static runs under {results}")
+        raise run_campaign_first(f"no finished shear or quasi-static runs under {results}",
+                                 args.measured, root)
     shear, qs = shear_table(runs), quasistatic_table(qs_runs)
     pd.set_option("display.width", 160)
     pd.set_option("display.max_rows", 500)

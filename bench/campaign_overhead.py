@@ -91,6 +91,10 @@ def main() -> None:
         logs = args.snakemake_logs
     jobs = job_seconds(logs)
     lmp = lammps_seconds(Path("logs") / args.campaign)
+    if not lmp:
+        sys.exit(f"no LAMMPS loop times in the logs under {Path('logs') / args.campaign}: with "
+                 "--wall, run the campaign first, from the repository (e.g. .venv/bin/snakemake "
+                 "--cores 2 --configfile config/config.yaml), or leave --wall out to run it here")
     bench = benchmark_seconds(Path("benchmarks") / args.campaign)
     print("LAMMPS loops by stage (log folder), benchmark files by stage, jobs by rule:")
     print(f"{'stage':<12}{'benchmarked s':>14}{'LAMMPS loop s':>15}")

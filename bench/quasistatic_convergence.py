@@ -276,16 +276,21 @@ def make_packing(law: str, seed: int, phi: float, workdir: Path, notes: list) ->
                           comment=f"Lubachevsky-Stillinger packing, seed {seed},"
                           f" phi {packing.phi:.6f}")
     phis = sorted(float(p) for p in config["phi"] if float(p) <= phi + 1e-12)
-    outdir = base / f"law~{law}" / f"seed~{seed}"
-    command = [sys.executable, "-m", "analysis.launcher", "--log", str(outdir / "compress.log"),
-               "--describe", f"compression {law} seed {seed}", "compress",
-               "--input", str(INPUTS / "in.compress"), "--var", "inputs", str(INPUTS),
-               "--var", "data_in", str(ls), "--var", "law", law_args(law),
-               "--var", "target", *(fmt(p) for p in phis), "--var", "outdir", str(outdir),
-               "--var", "dphi", str(config["packing"]["dphi"]),
-               "--var", "ftol_rel", str(config["packing"]["ftol_rel"])]
-    outdir.mkdir(parents=True, exist_ok=True)
-    subprocess.run(command, cwd=ROOT, check=True)
+    start_file = ls
+    for p in phis:  # each phi from the one below it, as rule compress does
+        out = base / f"law~{law}" / f"seed~{seed}" / f"phi~{fmt(p)}" / "packing.data"
+        if not out.exists():
+            out.parent.mkdir(parents=True, exist_ok=True)
+            command = [sys.executable, "-m", "analysis.launcher",
+                       "--log", str(out.parent / "compress.log"),
+                       "--describe", f"compression {law} seed {seed} phi {fmt(p)}", "compress",
+                       "--input", str(INPUTS / "in.compress"), "--var", "inputs", str(INPUTS),
+                       "--var", "data_in", str(start_file), "--var", "law", law_args(law),
+                       "--var", "target", fmt(p), "--var", "data_out", str(out),
+                       "--var", "dphi", str(config["packing"]["dphi"]),
+                       "--var", "ftol_rel", str(config["packing"]["ftol_rel"])]
+            subprocess.run(command, cwd=ROOT, check=True)
+        start_file = out
     notes.append(f"{target} built here ({time.monotonic() - start:.0f} s wall)")
     return target
 

@@ -83,6 +83,11 @@ def main() -> None:
     config_file = Path(sys.argv[1] if len(sys.argv) > 1 else "config/config.yaml")
     config = yaml.safe_load(config_file.read_text())
     results = Path("results") / config["campaign"]
+    if not any(results.glob("*/**/stress.h5")):
+        sys.exit(f"no finished shear or quasi-static runs under {results}: run the campaign "
+                 "first, from the repository (this script reads results/ and benchmarks/ "
+                 f"there):\n  .venv/bin/snakemake --cores 2 --configfile {config_file}\n"
+                 "(for the default campaign, config/config.yaml: `make run`)")
     frame = pd.DataFrame(shear_rows(config, results) + quasistatic_rows(config, results))
     frame["ratio"] = frame["wall_s"] / frame["estimate_s"]
     frame["factor"] = frame["ratio"].where(frame["ratio"] >= 1, 1 / frame["ratio"])

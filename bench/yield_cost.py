@@ -35,6 +35,7 @@ from campaign_cost import (
     measured_quasistatic_runs,
     measured_shear_runs,
     moduli_of,
+    run_campaign_first,
 )
 
 from analysis.cost import (
@@ -59,6 +60,11 @@ def main() -> None:
     root = Path(args.root)
     results, logs, bench = (root / d / campaign for d in ("results", "logs", "benchmarks"))
     tables = results / "tables"
+    needed = ("quasistatic_mean.csv", "fits_hb.csv", "statics.csv")
+    missing = [name for name in needed if not (tables / name).is_file()]
+    if missing:
+        raise run_campaign_first(f"no tables {', '.join(missing)} under {tables}",
+                                 args.measured, root)
     qs_mean = pd.read_csv(tables / "quasistatic_mean.csv")
     fits = pd.read_csv(tables / "fits_hb.csv")
     statics = pd.read_csv(tables / "statics.csv")
@@ -67,6 +73,9 @@ def main() -> None:
     runs = measured_shear_runs(results, logs, sh["strain_step_max"], moduli)
     shear = shear_table(runs)
     qs_runs = pd.DataFrame(measured_quasistatic_runs(results, logs, bench))
+    if not runs or qs_runs.empty:
+        raise run_campaign_first(f"no finished shear or quasi-static runs under {results}",
+                                 args.measured, root)
     n = int(measured["n_particles"])
 
     print(f"{machine_line()}; measured: campaign {campaign!r} (results/{campaign}), N = {n}: "

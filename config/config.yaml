@@ -43,11 +43,12 @@ shear:
   strain_max: 5              # stop here at the latest (paper: 100) ...
   strain_steady_min: 2       # ... or once the steady window is this long and
   precision: 0.05            # the error of its mean is at most 5% of it
-  strain_transient_min: 1.0  # the start-up lasts at least this long (MODEL.md: 1-2)
+  strain_transient_min: 1.0  # the start-up lasts at least this long (1-2 strain units:
+                             # docs/model.md#cost-and-the-approach-to-the-yield-stress)
   strain_window: null        # null: window from the detected transient; 3: the last 3 strain units
   strain_sample: 0.02        # strain between two stress samples
   strain_restart: 0.5        # strain between checkpoints and stop-rule checks
-  integrator: euler          # forward Euler (MODEL.md), or implicit: linearly implicit Euler
+  integrator: euler          # forward Euler (docs/model.md#integrators), or implicit: linearly implicit Euler
   law_integrator:            # per law, over `integrator`: the stiff laws, whose Euler step is
     power5: implicit         # set by the stiffness of the contact network, not by accuracy
     piecewise: implicit      # (bench/bench_integrator.out)

@@ -1,53 +1,57 @@
 # The paper-scale campaign (N = 10,000): run it on a cluster (docs/cluster.md).
 # Units: R = 1, E* = 1, eta_s = 1.
+# A "default X" comment marks each value that departs from the default campaign
+# (config/config.yaml, whose values are the schema's defaults:
+# workflow/schemas/config.schema.yaml); a key without one has the default value.
 
 campaign: paper
-n_particles: 10000
+n_particles: 10000           # default 200
 polydispersity: 0.2
 radius_distribution: uniform
-seeds: [1, 2, 3]
+seeds: [1, 2, 3]             # default [1, 2]
 
 laws: [power1.5, power3, power5, piecewise]
-phi: [0.70, 0.75, 0.80, 0.85, 0.90]
+phi: [0.70, 0.75, 0.80, 0.85, 0.90]   # default without 0.90
 
 packing:
-  growth_rate: 0.05          # slower growth: a denser, better relaxed close packing
-  dphi: 0.01
-  ftol_rel: 1.0e-8
+  growth_rate: 0.05          # default 0.1; slower growth: a denser, better relaxed close packing
+  dphi: 0.01                 # default 0.02
+  ftol_rel: 1.0e-8           # default 1.0e-7
 
 statics:
-  ddelta: 5.0e-5             # large packings rearrange at smaller strains per particle
-  dgamma: 5.0e-5
-  nsteps: 4
+  ddelta: 5.0e-5             # default 1.0e-4; large packings rearrange at smaller strains
+  dgamma: 5.0e-5             # default 1.0e-4
+  nsteps: 4                  # default 3
   rattler_contacts: 4
 
 quasistatic:
   # the zero-rate end of every flow curve: the yield stress sigma_y, measured directly
   # instead of by shearing down to eta_s*gdot/G = 1e-7 (90% of the old campaign's hours)
-  dgamma: 5.0e-4
+  dgamma: 5.0e-4             # default 1.0e-3
   relax: fire
   ftol_rel: 1.0e-4
-  strain_max: 5
-  strain_steady_min: 1
-  precision: 0.02
-  strain_transient_min: 2
+  strain_max: 5              # default 3
+  strain_steady_min: 1       # default 0.5
+  precision: 0.02            # default 0.1
+  strain_transient_min: 2    # default 1.5
   strain_window: null
-  strain_restart: 0.1
+  strain_restart: 0.1        # default 0.25
 
 shear:
   # rates in units of G: every law and phi then approaches its yield stress alike; the
   # quasi-static runs give the plateau, so the rates stop at 1e-5, where the stress is
-  # about twice sigma_y (MODEL.md) and the Herschel-Bulkley power law is resolved
+  # still 2-3 times sigma_y (docs/model.md#cost-and-the-approach-to-the-yield-stress) and
+  # the Herschel-Bulkley power law is resolved
   rate_units: G
-  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]
-  strain_max: 100            # the paper's strain, now the most a run may take
-  strain_steady_min: 10
-  precision: 0.01
-  strain_transient_min: 2
+  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]   # default 1e-1 ... 1e-4 in half decades
+  strain_max: 100            # default 5; the paper's strain, now the most a run may take
+  strain_steady_min: 10      # default 2
+  precision: 0.01            # default 0.05
+  strain_transient_min: 2    # default 1.0
   strain_window: null
-  strain_sample: 0.05
-  strain_restart: 5.0
-  integrator: euler          # forward Euler (MODEL.md), or implicit: linearly implicit Euler
+  strain_sample: 0.05        # default 0.02
+  strain_restart: 5.0        # default 0.5
+  integrator: euler          # forward Euler (docs/model.md#integrators), or implicit: linearly implicit Euler
   law_integrator:            # per law, over `integrator` (bench/bench_integrator.out)
     power5: implicit
     piecewise: implicit
@@ -59,12 +63,12 @@ shear:
 
 nearfield:
   law: piecewise
-  ehd_phi: [0.70, 0.80, 0.90]
+  ehd_phi: [0.70, 0.80, 0.90] # default [0.70, 0.80, 0.85]
   mu: [0.01, 0.1, 0.5]
   mu_phi: [0.80]
 
 ordering:
-  threshold: 0.05            # S(k_y)/N of a disordered packing is ~1/N
+  threshold: 0.05            # default 0.15; S(k_y)/N of a disordered packing is ~1/N
 
 fits:
   hb_rate_G_max: 1.0e-2      # HB and master-curve fits over 1e-5 ... 1e-2 (saturation above)

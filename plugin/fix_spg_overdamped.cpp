@@ -5,7 +5,8 @@
 
      u_i = v_stream(x_i) + M f_i,    M = f_phi / (6 pi R eta_s),
 
-   integrated with forward Euler (x += dt u), MODEL.md's scheme, or with
+   integrated with forward Euler (x += dt u), the specified scheme
+   (docs/model.md#integrators), or with
    'integrator implicit' linearly implicit Euler (fix_spg_overdamped_implicit.cpp),
    whose step is not bound by the stiffest contact. f_i holds the pair forces
    of the previous positions and velocities. v_stream is the affine flow of

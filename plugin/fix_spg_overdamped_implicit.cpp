@@ -31,6 +31,17 @@
    |M f|, from the non-affine velocity of the step before, v - v_stream(x).
    Every reduction is over all processors, so all take the same number of
    iterations.
+
+   A breakdown stops the run with an error instead of passing for convergence
+   (a NaN compares false, so `rr > target` alone would end the loop with a NaN
+   velocity): a right-hand side, residual, r^T P^-1 r, alpha or beta that is
+   not finite (NaN or inf in the state, or dt M K overflowing), and a
+   curvature p^T A p or r^T P^-1 r that is not positive (A not positive
+   definite: only at a negative time step, since K is positive semi-definite).
+   Each tested value is a global sum or a ratio of global sums, the same on
+   every rank, so all ranks take the same decision. So does the iteration cap
+   (cg_maxiter): a solve that does not reach the tolerance is an error too,
+   not a warning, since its step has no accuracy bound.
 ------------------------------------------------------------------------- */
 
 #include "fix_spg_overdamped.h"
@@ -46,6 +57,7 @@
 #include "update.h"
 
 #include <cmath>
+#include <string>
 
 using namespace LAMMPS_NS;
 
@@ -181,14 +193,41 @@ void FixSPGOverdamped::implicit_velocity(double *u)
   sums(local, global, 2);
   const double target = cg_tol * cg_tol * bb;
   double rr = global[0], rz = global[1];
+
+  // breakdown guards, on global values only (error->all is collective): 'value' must be
+  // finite and, where 'positive', > 0; 'iteration' is the CG iteration that produced it
+  // (0: the initial residual)
+  auto guard = [&](int iteration, const char *name, double value, bool positive) {
+    const bool finite = std::isfinite(value);
+    if (finite && (!positive || value > 0.0)) return;
+    const std::string cause = finite
+        ? fmt::format("the matrix I + dt M K is not positive definite, which it is at any "
+                      "positive time step (dt = {:.6g}): use a positive time step or "
+                      "integrator euler", dt)
+        : fmt::format("NaN or inf in the positions, velocities or forces (a step before may "
+                      "have blown up), or dt M K overflows (dt = {:.6g}): check the state, "
+                      "lower the time step (shear.dt_implicit in the campaign) or use "
+                      "integrator euler", dt);
+    error->all(FLERR,
+               "Fix spg/overdamped: CG breakdown in the implicit step at step {}, CG "
+               "iteration {}: {} = {:.6g} is {}; {}",
+               update->ntimestep, iteration, name, value, finite ? "not positive" : "not finite",
+               cause);
+  };
+  guard(0, "the right-hand side norm |M f|", std::sqrt(bb), false);
+  guard(0, "the residual norm |r|", std::sqrt(rr), false);
+  guard(0, "the preconditioned residual r^T P^-1 r", rz, false);
   for (int k = 0; k < n3; k++) p[k] = z[k];
 
   int it = 0;
   while (rr > target) {
+    // P is the diagonal blocks of I + dt M K: positive definite wherever the matrix is
+    guard(it, "the preconditioned residual r^T P^-1 r", rz, true);
     if (it == cg_maxiter)
       error->all(FLERR,
                  "Fix spg/overdamped: the implicit step did not converge at step {}: residual "
-                 "{:.3g} of the right-hand side after {} CG iterations; lower the time step",
+                 "{:.3g} of the right-hand side after {} CG iterations; lower the time step "
+                 "(shear.dt_implicit in the campaign) or use integrator euler",
                  update->ntimestep, std::sqrt(rr / bb), it);
     it++;
     // q = (I + a K) p
@@ -208,11 +247,16 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     }
     double pq_local = pq0 + pq1, pq;
     sums(&pq_local, &pq, 1);
+    guard(it, "the curvature p^T (I + dt M K) p", pq, true);
     const double alpha = rz / pq;
+    guard(it, "the step length alpha", alpha, false);
     update_residual(alpha, q, local);
     sums(local, global, 2);
     rr = global[0];
+    guard(it, "the residual norm |r|", std::sqrt(rr), false);
+    guard(it, "the preconditioned residual r^T P^-1 r", global[1], false);
     const double beta = global[1] / rz;
+    guard(it, "the direction update beta", beta, false);
     rz = global[1];
     for (int k = 0; k < n3; k++) p[k] = z[k] + beta * p[k];
   }

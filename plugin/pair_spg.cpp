@@ -219,7 +219,7 @@ template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
         const double evdwl = eflag_either ? pref * rc * rc * rc * SPG::psi<LAW>(eps, n) : 0.0;
         if (NEAR)
           // The force and separation arguments are exchanged on purpose: LAMMPS tallies
-          // virial[3] = sum del_x f_y, MODEL.md's stress needs sum f_x del_y (x-force across
+          // virial[3] = sum del_x f_y, docs/model.md's stress needs sum f_x del_y (x-force across
           // planes of constant y, the shear stress of a flow along x with gradient y). Both
           // agree for central forces; the near-field drag is not central (init_style also
           // turns off the f.r virial, which would use LAMMPS's order).
@@ -344,7 +344,7 @@ void PairSPG::init_style()
   if (velocity_dependent() && comm->ghost_velocity == 0)
     error->all(FLERR, "Pair spg with near-field drag (ehd or mu) needs ghost velocities: use comm_modify vel yes");
 
-  // with non-central near-field forces the virial is tallied pair by pair in MODEL.md's
+  // with non-central near-field forces the virial is tallied pair by pair in docs/model.md's
   // index order (see eval()); sum_i x_i f_i would store the transpose of the off-diagonals
   no_virial_fdotr_compute = velocity_dependent();
 

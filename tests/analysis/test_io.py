@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -138,6 +141,48 @@ def test_timeseries_roundtrip(tmp_path, rng):
     assert back.attrs["units"]["Z"] == "1"
     assert back["TimeStep"].dtype == np.int64
     assert not list(path.parent.glob("*.tmp"))
+
+
+@pytest.fixture
+def disk_events(monkeypatch) -> list[tuple[str, ...]]:
+    """The fsync (of the real path behind the descriptor) and os.replace calls, in order."""
+    events: list[tuple[str, ...]] = []
+    fsync, replace = os.fsync, os.replace
+
+    def traced_fsync(fd: int) -> None:
+        events.append(("fsync", os.path.realpath(f"/proc/self/fd/{fd}")))
+        fsync(fd)
+
+    def traced_replace(source, target) -> None:
+        events.append(("replace", os.path.realpath(source), os.path.realpath(target)))
+        replace(source, target)
+
+    monkeypatch.setattr(os, "fsync", traced_fsync)
+    monkeypatch.setattr(os, "replace", traced_replace)
+    return events
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc/self/fd")
+@pytest.mark.parametrize("writer", ["timeseries", "text", "figure"])
+def test_writes_are_synced_before_and_after_their_rename(tmp_path, rng, disk_events, writer):
+    """The temporary file is on disk before it replaces the target, and the rename is on disk
+    (the folder synced) before the writer returns: the HDF5 series may then be the only copy
+    of a run whose checkpoint is removed."""
+    folder = tmp_path / "run"
+    if writer == "timeseries":
+        io.write_timeseries(folder / "stress.h5", _series(rng), {"law": "power1.5"})
+    elif writer == "text":
+        io.write_text(folder / "checkpoint.json", "{}")
+    else:
+        fig = Figure()
+        fig.subplots().plot([0, 1], [0, 1])
+        io.save_figure(fig, folder / "fig")
+    renames = [event for event in disk_events if event[0] == "replace"]
+    assert renames
+    for rename in renames:
+        at = disk_events.index(rename)
+        assert ("fsync", rename[1]) in disk_events[:at]  # the data, before the rename
+        assert ("fsync", os.path.realpath(folder)) in disk_events[at + 1:]  # the rename
 
 
 def test_timeseries_unknown_column_needs_unit(tmp_path, rng):

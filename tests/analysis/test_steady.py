@@ -93,3 +93,38 @@ def test_steady_stresses(rng):
     assert out["N1_sem"] > 0 and out["N1_std"] == pytest.approx(0.01 * np.sqrt(2), rel=0.1)
     with pytest.raises(KeyError, match=r"time series lacks column\(s\) \['sigma_zz'\]"):
         steady_stresses(frame.drop(columns="sigma_zz"), 10.0)
+
+
+#: The stop rule's verdict on :func:`_reference_series`, as of each DRIVER_VERSION: a change of
+#: the estimator changes the runs it stops, so it must rerun them (analysis/codehash.py).
+_VERDICT_1 = dict(strain_transient=1.16, strain_steady=3.84, mean=1.0000082138722548,
+                  sem=0.0030935652269723567, n_samples=193, drift_z=1.0435418363629765,
+                  reason="precision")
+PINNED_VERDICTS = {
+    1: _VERDICT_1,
+    2: _VERDICT_1,  # the shear runs' end state re-read from their last checkpoint
+}
+
+
+def _reference_series() -> tuple[np.ndarray, np.ndarray]:
+    """A start-up transient and deterministic, aperiodic fluctuations: no random numbers,
+    whose streams may change between numpy versions."""
+    strain = np.arange(0.0, 5.0001, 0.02)
+    values = (1 - np.exp(-strain / 0.3) + 0.05 * np.sin(37.1 * strain)
+              + 0.03 * np.sin(91.7 * strain + 1) + 0.02 * np.sin(211.3 * strain**1.5))
+    return strain, values
+
+
+def test_the_stop_rule_is_pinned_to_the_driver_version():
+    """Fails when the stop rule's verdict changes without analysis.codehash.DRIVER_VERSION:
+    bump it (every shear and quasi-static run then reruns) and pin the new verdict here."""
+    from analysis.codehash import DRIVER_VERSION
+    from analysis.steady import steady_state
+
+    verdict = steady_state(*_reference_series(), precision=0.05, strain_steady_min=2,
+                           strain_max=5, strain_window=None, strain_transient_min=1.0)
+    pinned = dict(PINNED_VERDICTS[DRIVER_VERSION])
+    message = "the stop rule's verdict changed: bump analysis.codehash.DRIVER_VERSION, pin it"
+    assert verdict.reason == pinned.pop("reason"), message
+    assert {key: getattr(verdict, key) for key in pinned} == pytest.approx(pinned, rel=1e-9), \
+        message

@@ -134,8 +134,8 @@ def test_validation_rejects_hostile_values_in_every_leaf():
 @pytest.mark.parametrize(
     ("path", "value", "message"),
     [
-        (("laws", 0), "power1.5; touch PWNED", "is not one of"),
-        (("nearfield", "law"), "$(touch PWNED)", "is not one of"),
+        (("laws", 0), "power1.5; touch PWNED", "does not match"),
+        (("nearfield", "law"), "$(touch PWNED)", "does not match"),
         (("phi", 0), "0.75 && touch PWNED", "is not of type 'number'"),
     ],
 )

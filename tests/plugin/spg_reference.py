@@ -1,6 +1,6 @@
 """Independent numpy reference of the SPG model and packing builders for the plugin tests.
 
-Every formula here is re-derived from ``MODEL.md`` (the physics specification); nothing is
+Every formula here is re-derived from ``docs/model.md`` (the physics of the project); nothing is
 imported from, or transcribed out of, the C++ plugin, so that a test comparing the two compares
 two independent implementations.
 
@@ -25,7 +25,8 @@ from numpy.typing import ArrayLike, NDArray
 EPS1 = 0.1
 EPS2 = 0.2
 #: Piecewise prefactors: the values that make the force C eps^n continuous at both joints,
-#: C2 EPS1^3 = EPS1^1.5 and C3 EPS2^5 = C2 EPS2^3. MODEL.md quotes them rounded (31.62, 790.6).
+#: C2 EPS1^3 = EPS1^1.5 and C3 EPS2^5 = C2 EPS2^3, published rounded as 31.62 and 790.6
+#: (docs/model.md#elastic-forces).
 C2 = EPS1**1.5 / EPS1**3
 C3 = C2 * EPS2**3 / EPS2**5
 #: Hindered-settling factor of the far-field drag.
@@ -34,7 +35,7 @@ F_PHI = 0.01
 
 @dataclass(frozen=True)
 class Law:
-    """An elastic force law of MODEL.md.
+    """An elastic force law of docs/model.md#elastic-forces.
 
     Parameters
     ----------
@@ -288,7 +289,8 @@ def virial_pressure(c: Contacts, fpair: NDArray, volume: float) -> NDArray:
     """Virial part of the pressure tensor, P = -sigma = (1/V) sum_pairs f_ab (x_a - x_b).
 
     Component P[k, l] = (1/V) sum f_k d_l: the first index is that of the force, the second
-    that of the separation, as in MODEL.md's sigma = -(1/V) sum f_ab (x_a - x_b). Shape (3, 3).
+    that of the separation, as in sigma = -(1/V) sum f_ab (x_a - x_b) of
+    docs/model.md#stress-and-normal-stress-differences. Shape (3, 3).
     """
     return np.einsum("pk,pl->kl", fpair, c.d) / volume
 

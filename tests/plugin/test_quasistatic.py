@@ -7,6 +7,7 @@ plugin) on a small relaxed Hertz packing.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -28,7 +29,8 @@ STRESSES = ["sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy", "sigma_xz", "sigma_y
 
 def launch(datafile: Path, outdir: Path, *, relax: str = "fire", dgamma: float = 2e-3,
            ftol_rel: float = 1e-4, strain_max: float = 0.2, chunk: float = 0.05,
-           wait: bool = True) -> subprocess.CompletedProcess | subprocess.Popen:
+           wait: bool = True, extra: list[str] | None = None,
+           ) -> subprocess.CompletedProcess | subprocess.Popen:
     """Run (or start) one quasi-static job; the stop rule cannot stop it before strain_max."""
     command = [
         sys.executable, "-m", "analysis.launcher", "--log", str(outdir / "lammps.log"),
@@ -41,7 +43,7 @@ def launch(datafile: Path, outdir: Path, *, relax: str = "fire", dgamma: float =
         "--var", "data_in", str(datafile), "--var", "law", "power 1.5",
         "--var", "inputs", str(INPUTS), "--var", "dgamma", str(dgamma),
         "--var", "relax", relax, "--var", "ftol_rel", str(ftol_rel),
-        "--var", "outdir", str(outdir),
+        "--var", "outdir", str(outdir), *(extra or []),
     ]
     outdir.mkdir(parents=True, exist_ok=True)
     if not wait:
@@ -176,3 +178,16 @@ def test_bad_stop_rule_fails_before_lammps_starts(small, tmp_path):
     assert result.returncode == 1
     assert "rule test failed (exit status 1): precision=0.0" in result.stderr
     assert "LAMMPS" not in (outdir / "log").read_text()
+
+
+def test_a_relaxation_stopped_at_its_iteration_cap_fails_the_run(small, tmp_path):
+    """Capped at 5 iterations, the start's relaxation cannot reach its force tolerance: the run
+    fails, naming the step, its net force and tolerance, rather than put an unrelaxed stress
+    into sigma_y; its last checkpoint is kept."""
+    outdir = tmp_path / "capped"
+    result = launch(small, outdir, ftol_rel=1e-8, extra=["--var", "relax_iterations", "5"])
+    assert result.returncode == 1
+    assert re.search(r"the relaxation of quasi-static step 0 \(strain 0\.0000\) stopped at net "
+                     r"force \S+ above its tolerance \S+ after 5 iterations \(cap 5\)",
+                     result.stderr), result.stderr
+    assert not (outdir / "stress.h5").exists()

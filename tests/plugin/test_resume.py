@@ -14,12 +14,17 @@ step before, which the restart file holds too.
 
 Damaged checkpoints (the newest truncated, every one emptied) are passed over before LAMMPS
 starts: the run resumes from the one before, or starts afresh, says so in its log, and
-still gives the uninterrupted series.
+still gives the uninterrupted series. So is a restart file cut short before it was recorded
+(LAMMPS ignores the failure of the fclose that writes its end), whose manifest entry, taken of
+the cut file, looks whole: the file lacks the magic string LAMMPS writes at its end, which
+checkpoint.record() now refuses to register.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -29,7 +34,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.checkpoint import MANIFEST
+from analysis import checkpoint
+from analysis.checkpoint import MANIFEST, IncompleteRestartError
 from analysis.io import read_timeseries
 from analysis.lammps_plugin import open_lammps, repo_root
 
@@ -176,11 +182,138 @@ def test_empty_checkpoints_start_the_run_afresh(start, straight, tmp_path):
     assert_same_series(outdir, straight("ehd", 1))
 
 
-def test_checkpoints_of_another_run_are_not_resumed(start, straight, tmp_path):
-    """A checkpoint whose signature is another run's (here: another rate) is replaced."""
+def _cut(path: Path, size: int) -> dict:
+    """Cut ``path`` to ``size`` bytes; the manifest entry a record() of the cut file made."""
+    path.write_bytes(path.read_bytes()[:size])
+    return {"size": size, "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+
+
+@pytest.mark.parametrize("cut", ["newest", "both"])
+def test_restart_cut_short_with_a_whole_looking_manifest_is_passed_over(start, straight,
+                                                                          tmp_path, cut):
+    """A restart file cut short before record() took its size and hash (a full disk: the
+    manifest matches the cut file) lacks LAMMPS's end-of-file magic string: passed over, the
+    run resumes from the checkpoint before it, or starts afresh, and says so."""
+    outdir = tmp_path / "run"
+    args = command(start, outdir, "ehd", 1)
+    interrupt(args, outdir, checkpoints=2)
+    manifest = json.loads((outdir / MANIFEST).read_text())
+    entries = manifest["checkpoints"][-1:] if cut == "newest" else manifest["checkpoints"]
+    for entry in entries:
+        entry.update(_cut(outdir / entry["restart"], entry["size"] - 1000))
+    (outdir / MANIFEST).write_text(json.dumps(manifest))
+    run(args)
+    log = (outdir / "lammps.log").read_text()
+    for entry in entries:
+        assert (f"checkpoint {entry['restart']} (step {entry['step']}) is damaged: incomplete"
+                in log)
+    assert "Incomplete or corrupted LAMMPS restart file" not in log
+    if cut == "newest":
+        before = manifest["checkpoints"][-2]["step"]
+        assert f"resuming from the checkpoint at step {before}" in log
+        assert f"resumed from the checkpoint at step {before}" in log
+    else:
+        assert "starting afresh" in log and "resumed from the checkpoint" not in log
+    assert_same_series(outdir, straight("ehd", 1))
+
+
+def _write_restart(datafile: Path, path: Path) -> Path:
+    """A real LAMMPS restart file of the packing ``datafile``."""
+    lmp = open_lammps()
+    try:
+        lmp.commands_string(f"units lj\natom_style sphere\nread_data {datafile}\n"
+                            f"pair_style spg piecewise\npair_coeff * *\nwrite_restart {path}")
+    finally:
+        lmp.close()
+    return path
+
+
+def _lammps_reads(path: Path) -> bool:
+    lmp = open_lammps()
+    try:
+        lmp.command(f"read_restart {path}")
+        return True
+    except Exception as error:  # LAMMPS raises Exception with its ERROR message
+        # "Incomplete or corrupted LAMMPS restart file" (ReadRestart::check_eof_magic), or for
+        # a file cut to its first magic string an earlier complaint about the file
+        assert "restart file" in str(error).lower(), error
+        return False
+    finally:
+        lmp.close()
+
+
+@pytest.mark.parametrize("missing", [1, 16, 17, 1000, "all but 16"])
+def test_record_refuses_a_restart_file_cut_short(start, tmp_path, missing):
+    """record() of a restart file whose end LAMMPS did not write raises, naming the file, and
+    leaves the manifest (and the checkpoint it names) as they were; LAMMPS's read_restart
+    refuses the same file."""
+    outdir = tmp_path / "run"
+    outdir.mkdir()
+    first = checkpoint.record(outdir, "run", _write_restart(start, outdir / "restart.tmp"), 100,
+                              None)
+    assert checkpoint.restart_fault(outdir / first.restart) is None
+    assert _lammps_reads(outdir / first.restart)
+    manifest = (outdir / MANIFEST).read_bytes()
+    written = _write_restart(start, outdir / "restart.tmp")
+    whole = written.stat().st_size
+    size = 16 if missing == "all but 16" else whole - missing
+    _cut(written, size)
+    copy = tmp_path / "cut.lmp"
+    copy.write_bytes(written.read_bytes())
+    with pytest.raises(IncompleteRestartError, match="restart.tmp") as raised:
+        checkpoint.record(outdir, "run", written, 200, first)
+    assert str(outdir / "restart.tmp") in str(raised.value) and "step 200" in str(raised.value)
+    assert not written.exists()  # deleted: a full disk needs the space
+    assert (outdir / MANIFEST).read_bytes() == manifest
+    assert sorted(p.name for p in outdir.iterdir()) == [MANIFEST, first.restart]
+    assert checkpoint.usable(outdir, "run") == (None, ["the samples of the checkpoints "
+                                                      "(samples.txt) are missing"])
+    (outdir / checkpoint.SAMPLES).write_text("# TimeStep\n100\n")
+    assert checkpoint.usable(outdir, "run") == (first, [])
+    assert not _lammps_reads(copy)
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc/self/fd")
+def test_remove_syncs_the_outputs_before_the_checkpoint_goes(start, tmp_path, monkeypatch):
+    """A finished run's final.data (written by LAMMPS, not synced by it) and HDF5 series are
+    on disk, and the folder too, before the first checkpoint file is deleted."""
+    outdir = tmp_path / "run"
+    outdir.mkdir()
+    checkpoint.record(outdir, "run", _write_restart(start, outdir / "restart.tmp"), 100, None)
+    (outdir / checkpoint.SAMPLES).write_text("# TimeStep\n100\n")
+    (outdir / "final.data").write_text("LAMMPS data file\n")
+    (outdir / "stress.h5").write_bytes(b"\x89HDF")
+    events: list[tuple[str, str]] = []
+    fsync, unlink = os.fsync, Path.unlink
+
+    def traced_fsync(fd: int) -> None:
+        events.append(("fsync", os.path.realpath(f"/proc/self/fd/{fd}")))
+        fsync(fd)
+
+    def traced_unlink(path: Path, missing_ok: bool = False) -> None:
+        events.append(("unlink", os.path.realpath(path)))
+        unlink(path, missing_ok=missing_ok)
+
+    monkeypatch.setattr(os, "fsync", traced_fsync)
+    monkeypatch.setattr(Path, "unlink", traced_unlink)
+    checkpoint.remove(outdir)
+    first_unlink = next(i for i, e in enumerate(events) if e[0] == "unlink")
+    synced = {path for kind, path in events[:first_unlink] if kind == "fsync"}
+    assert {os.path.realpath(outdir / name) for name in ("final.data", "stress.h5")} <= synced
+    assert os.path.realpath(outdir) in synced
+    assert sorted(p.name for p in outdir.iterdir()) == ["final.data", "stress.h5"]
+
+
+@pytest.mark.parametrize("differs", ["rate", "code"])
+def test_checkpoints_of_another_run_are_not_resumed(start, straight, tmp_path, differs):
+    """A checkpoint whose signature is another run's (another rate, or the same run of other
+    code: another input script or plugin, analysis/codehash.py) is replaced."""
     outdir = tmp_path / "run"
     other = command(start, outdir, "ehd", 1)
-    other[other.index("rate") + 1] = "2e-3"
+    if differs == "rate":
+        other[other.index("rate") + 1] = "2e-3"
+    else:
+        other += ["--code-hash", "0123456789abcdef"]
     interrupt(other, outdir, checkpoints=1)
     run(command(start, outdir, "ehd", 1))
     assert "resum" not in (outdir / "lammps.log").read_text()
@@ -221,3 +354,41 @@ def test_restart_keeps_the_velocities_of_the_last_step(start, tmp_path):
         lmp.close()
     flow = np.abs(continued).max()
     assert np.abs(resumed - continued).max() <= 1e-10 * flow
+
+
+#: Run by a Python that stands in for a job killed while it finished: after its last
+#: checkpoint and its end state, before its HDF5 series and the checkpoint's removal.
+KILLED_WHILE_FINISHING = """
+import os, sys
+from analysis import jobs
+jobs._write_h5 = lambda *args, **kwargs: os._exit(137)
+sys.exit(jobs.main(sys.argv[1:]))
+"""
+
+
+def test_a_run_killed_while_it_finished_stops_where_it_did(start, tmp_path):
+    """A run that met its precision at a checkpoint and was killed before its HDF5 series
+    was written judges its checkpoint's samples before it runs on: it ends where the
+    uninterrupted run ended, not one chunk later."""
+    def stopping(outdir: Path) -> list[str]:
+        args = command(start, outdir, "ehd", 1)
+        args[args.index("--precision") + 1] = "0.5"  # met after a few chunks
+        return args + ["--strain-steady-min", "0.2"]
+
+    straight, killed = tmp_path / "straight", tmp_path / "killed"
+    for outdir in (straight, killed):
+        outdir.mkdir()
+    run(stopping(straight))
+    frame, attrs = read_timeseries(straight / "stress.h5")
+    assert attrs["stop_reason"] == "precision"
+    job = stopping(killed)[stopping(killed).index("shear"):]  # the job's own arguments
+    with open(killed / "lammps.log", "w") as log:
+        status = subprocess.run([sys.executable, "-c", KILLED_WHILE_FINISHING, *job],
+                                stdout=log, stderr=subprocess.STDOUT, timeout=600).returncode
+    assert status == 137 and (killed / MANIFEST).exists()
+    assert not (killed / "stress.h5").exists()
+    run(stopping(killed))
+    assert "resumed from the checkpoint" in (killed / "lammps.log").read_text()
+    resumed, _ = read_timeseries(killed / "stress.h5")
+    np.testing.assert_array_equal(resumed["TimeStep"], frame["TimeStep"])
+

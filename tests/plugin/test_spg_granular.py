@@ -1,8 +1,9 @@
 """`pair spg power 1.5` is the Hertz model of LAMMPS's own `pair_style granular`.
 
 Granular's Hertz normal force is F = k a delta with contact radius a = sqrt(delta Reff), overlap
-delta = Ri + Rj - r and Reff = Ri Rj / (Ri + Rj), i.e. F = k sqrt(Reff) delta^(3/2). MODEL.md's
-(4/3) E* eps^(3/2) Rc^2 with eps = delta / Rc and Rc = Reff is the same with k = (4/3) E*.
+delta = Ri + Rj - r and Reff = Ri Rj / (Ri + Rj), i.e. F = k sqrt(Reff) delta^(3/2). The law
+(4/3) E* eps^(3/2) Rc^2 of docs/model.md#elastic-forces, with eps = delta / Rc and Rc = Reff, is
+the same with k = (4/3) E*.
 Damping and tangential coefficients are zero, and all velocities are zero.
 """
 

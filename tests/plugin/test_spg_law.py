@@ -1,4 +1,4 @@
-"""Two particles: force and energy of every law equal the MODEL.md formulas.
+"""Two particles: force and energy of every law equal the formulas of docs/model.md#elastic-forces.
 
 Each overlap is set up as one pair of unequal spheres along a random direction; LAMMPS's force
 on each sphere and the total energy are compared with the numpy reference, evaluated on the
@@ -73,7 +73,8 @@ def pair_factory(tmp_path: Path, rng: np.random.Generator):
 
 
 def test_reference_prefactors_round_to_published_values() -> None:
-    """The continuity prefactors are those MODEL.md publishes, rounded to four digits."""
+    """The continuity prefactors are the published ones (docs/model.md#elastic-forces), rounded
+    to four digits."""
     assert round(C2, 2) == 31.62
     assert round(C3, 1) == 790.6
     assert C2 * EPS1**3 == pytest.approx(EPS1**1.5, rel=1e-15)
@@ -93,7 +94,7 @@ def test_reference_energy_is_integral_of_force(law: Law) -> None:
 
 @pytest.mark.parametrize("law", ALL_LAWS, ids=lambda law: law.pair_style)
 def test_force_and_energy_equal_formula(pair_factory, law: Law) -> None:
-    """Across the sweep the force vectors and energies agree with MODEL.md to 1e-12."""
+    """Across the sweep the force vectors and energies agree with docs/model.md to 1e-12."""
     pair = pair_factory(law)
     for target in SWEEP:
         pair.set_overlap(target)

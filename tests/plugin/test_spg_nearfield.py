@@ -1,7 +1,8 @@
 """Near-field drag of one pair with prescribed velocities: EHD lubrication and sliding friction.
 
-MODEL.md: f_EHD = -(eta_s C |u_par| E* Rc^3)^(1/2) eps^((2n+1)/4) t and f_C = -mu f_elas t,
-t = u_par / |u_par|, acting equally and oppositely on both spheres, zero when u_par = 0.
+docs/model.md#near-field-drag: f_EHD = -(eta_s C |u_par| E* Rc^3)^(1/2) eps^((2n+1)/4) t and
+f_C = -mu f_elas t, t = u_par / |u_par|, acting equally and oppositely on both spheres, zero when
+u_par = 0.
 """
 
 from __future__ import annotations

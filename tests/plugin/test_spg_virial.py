@@ -1,4 +1,6 @@
-"""The virial pressure tensor is MODEL.md's Kirkwood stress, near-field forces included.
+"""The virial pressure tensor is the model's Kirkwood stress, near-field forces included.
+
+The stress: docs/model.md#stress-and-normal-stress-differences.
 
 On a polydisperse packing in a triclinic box, with random velocities, EHD drag and sliding
 friction, LAMMPS's `compute pressure NULL virial` must equal P = -sigma = (1/V) sum f_ab

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import os
 import re
+import shutil
+import signal
 import subprocess
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from snakemake_runner import TINY, load_config, snakemake, start_snakemake
+from snakemake_runner import TINY, copy_project, load_config, snakemake, start_snakemake
 
 from analysis import runtime
 from analysis.figure_names import FIGURE_NAMES
@@ -28,18 +33,25 @@ SECOND: dict[str, subprocess.CompletedProcess] = {}
 
 
 @pytest.fixture(scope="module")
-def campaign(tmp_path_factory) -> Path:
+def project(tmp_path_factory) -> Path:
+    """The Snakefile of a copy of the project (workflow, input scripts, plugin sources) that
+    the tests below may edit; the campaign runs from it."""
+    return copy_project(tmp_path_factory.mktemp("project"))
+
+
+@pytest.fixture(scope="module")
+def campaign(project: Path, tmp_path_factory) -> Path:
     """Working directory of one complete run of the tiny campaign; while it ran, a second
     Snakemake was started on the same directory (its result in SECOND["run"])."""
     workdir = tmp_path_factory.mktemp("tiny")
     args = ["--cores", "2", "--configfile", str(TINY)]
     with open(workdir / "first.out", "w") as out:
-        first = start_snakemake(*args, cwd=workdir, stdout=out)
+        first = start_snakemake(*args, cwd=workdir, stdout=out, snakefile=project)
         deadline = time.monotonic() + 300
         while not list((workdir / "results").rglob("*.data")) and time.monotonic() < deadline:
             assert first.poll() is None, (workdir / "first.out").read_text()[-3000:]
             time.sleep(0.2)
-        SECOND["run"] = snakemake(*args, cwd=workdir, timeout=300)
+        SECOND["run"] = snakemake(*args, cwd=workdir, timeout=300, snakefile=project)
         first.wait(timeout=900)
     assert first.returncode == 0, (workdir / "first.out").read_text()[-3000:]
     return workdir
@@ -76,15 +88,16 @@ def test_every_table_and_figure_is_made(campaign: Path):
             assert (results / "figures" / f"{name}.{ext}").stat().st_size > 1000
 
 
-def test_second_run_has_nothing_to_do(campaign: Path):
-    result = snakemake("--cores", "2", "--configfile", str(TINY), cwd=campaign)
+def test_second_run_has_nothing_to_do(project: Path, campaign: Path):
+    result = snakemake("--cores", "2", "--configfile", str(TINY), cwd=campaign,
+                       snakefile=project)
     assert result.returncode == 0, result.stderr
     assert "Nothing to be done" in result.stdout + result.stderr
 
 
-def _planned_rules(campaign: Path, configfile: Path) -> dict[str, int]:
+def _planned_rules(project: Path, campaign: Path, configfile: Path = TINY) -> dict[str, int]:
     """The jobs per rule that a dry run with ``configfile`` would run."""
-    result = snakemake("-n", "--configfile", str(configfile), cwd=campaign)
+    result = snakemake("-n", "--configfile", str(configfile), cwd=campaign, snakefile=project)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     out = result.stdout + result.stderr
     if "Nothing to be done" in out:
@@ -108,15 +121,167 @@ def _planned_rules(campaign: Path, configfile: Path) -> dict[str, int]:
     (lambda text: text.replace("rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4]",
                                "rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]"),
      {"shear": 12, "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
-], ids=["comment", "time-limit", "fits-key", "ordering-key", "new-rate"])
-def test_a_config_edit_reruns_only_the_stages_that_read_it(campaign: Path, tmp_path: Path,
-                                                           edit, expected):
+    # one more phi, above the others: its compressions (from the packings at 0.85; laws x
+    # seeds), statics, moduli, quasi-static runs and the shear runs of the plain series
+    # (laws x rates x seeds; the near-field series keep their own phi), then the tables on
+    (lambda text: text.replace("phi: [0.75, 0.85]", "phi: [0.75, 0.85, 0.9]"),
+     {"compress": 4, "statics": 4, "modulus": 2, "quasistatic": 4, "shear": 16,
+      "aggregate_statics": 1, "aggregate_quasistatic": 1, "aggregate_flow": 1,
+      "fit_statics": 1, "fit_flow": 1, "figure": 7, "all": 1}),
+], ids=["comment", "time-limit", "fits-key", "ordering-key", "new-rate", "new-phi"])
+def test_a_config_edit_reruns_only_the_stages_that_read_it(project: Path, campaign: Path,
+                                                           tmp_path: Path, edit, expected):
     text = TINY.read_text()
     edited = edit(text)
     assert edited != text
     configfile = tmp_path / "edited.yaml"
     configfile.write_text(edited)
-    assert _planned_rules(campaign, configfile) == expected
+    assert _planned_rules(project, campaign, configfile) == expected
+
+
+@contextmanager
+def _edited(path: Path, edit: Callable[[str], str]) -> Iterator[None]:
+    """``path`` edited for the duration of the block, then restored."""
+    text = path.read_text()
+    path.write_text(edit(text))
+    try:
+        yield
+    finally:
+        path.write_text(text)
+
+
+#: every LAMMPS job of the tiny campaign and all that follows them (the packings' growth is
+#: Python, not LAMMPS)
+EVERY_LAMMPS_JOB = {
+    "compress": 8, "statics": 8, "modulus": 4, "quasistatic": 8, "shear": 48,
+    "aggregate_statics": 1, "aggregate_quasistatic": 1, "aggregate_flow": 1,
+    "fit_statics": 1, "fit_flow": 1, "figure": 7, "all": 1,
+}
+
+
+@pytest.mark.parametrize("part, expected", [
+    # read by the shear runs only: every shear run, then the flow tables on
+    ("lammps_inputs/in.shear",
+     {"shear": 48, "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
+    # read by the quasi-static runs only: them, then their tables and what holds their yield
+    ("lammps_inputs/relax_step.lmp",
+     {"quasistatic": 8, "aggregate_quasistatic": 1, "fit_flow": 1, "figure": 7, "all": 1}),
+    # shared by the compressions, the statics and the quasi-static runs (and so, through
+    # the packings, the shear runs)
+    ("lammps_inputs/fire_timestep.lmp", EVERY_LAMMPS_JOB),
+    # the plugin: every LAMMPS job
+    ("plugin/spg_kernel.h", EVERY_LAMMPS_JOB),
+    ("plugin/CMakeLists.txt", EVERY_LAMMPS_JOB),
+], ids=["in.shear", "relax_step", "fire_timestep", "kernel", "cmake"])
+def test_a_code_edit_reruns_exactly_the_jobs_that_read_it(project: Path, campaign: Path,
+                                                          part: str, expected):
+    """By content (analysis/codehash.py), not by modification time: the edit restored, the
+    campaign is up to date again."""
+    with _edited(project.parent / part, lambda text: text + "\n# an edit\n"):
+        assert _planned_rules(project, campaign) == expected
+    assert _planned_rules(project, campaign) == {}
+
+
+def test_every_run_records_the_hash_of_its_code(project: Path, campaign: Path):
+    from analysis.codehash import job_code_hash
+
+    results = campaign / "results" / "tiny"
+    for job, folder in (("shear", "shear"), ("quasistatic", "quasistatic")):
+        runs = sorted((results / folder).rglob("stress.h5"))
+        assert runs
+        hashes = {read_timeseries(h5)[1]["code_hash"] for h5 in runs}
+        assert hashes == {job_code_hash(job, project.parent)}, job
+
+
+def _tables(workdir: Path) -> dict[str, pd.DataFrame]:
+    folder = workdir / "results" / "tiny" / "tables"
+    return {name: pd.read_csv(folder / f"{name}.csv") for name in TABLES}
+
+
+def _assert_same_tables(workdir: Path, reference: Path) -> None:
+    """Every table of ``workdir`` is the one of the uninterrupted campaign ``reference``: the
+    runs are deterministic, and a resumed run is the uninterrupted one bit for bit. The fits
+    to a relative 1e-9: an ill-conditioned interval (k_hi ~ 1e4 at N = 64) moves by 1e-12
+    between two fits of the same table (BLAS reductions in another order)."""
+    tables, expected = _tables(workdir), _tables(reference)
+    for name in TABLES:
+        pd.testing.assert_frame_equal(tables[name], expected[name], check_exact=False,
+                                      rtol=1e-9 if name.startswith("fits") else 1e-12,
+                                      obj=f"table {name}")
+
+
+def _kill_when(process: subprocess.Popen, ready: Callable[[], bool], what: str,
+               timeout: float = 600.0) -> None:
+    """Kill the Snakemake ``process`` and all its jobs (SIGKILL, as a lost node or an
+    out-of-memory killer would) as soon as ``ready()``; fail if it ends before."""
+    deadline = time.monotonic() + timeout
+    while not ready():
+        assert process.poll() is None, f"the campaign ended before {what}"
+        assert time.monotonic() < deadline, f"no {what} within {timeout} s"
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait(timeout=60)
+
+
+def _chain_midway(results: Path) -> bool:
+    """Whether some shear chain has a finished rate and a checkpoint of a lower one."""
+    return any(list(h5.parents[2].glob(f"rate_G~*/{h5.parent.name}/checkpoint.json"))
+               for h5 in (results / "shear").rglob("stress.h5"))
+
+
+def test_an_interrupted_campaign_resumes_to_the_same_tables(project: Path, campaign: Path,
+                                                            tmp_path: Path):
+    """The statics first (as a user who looks at them before the flow runs), then the rest,
+    killed during the quasi-static runs and again in the middle of the shear chains: each
+    time the dry run plans the rest, and the resumed campaign ends with the uninterrupted
+    one's tables."""
+    results = tmp_path / "results" / "tiny"
+    args = ["--cores", "2", "--configfile", str(TINY)]
+    first = snakemake("results/tiny/tables/statics.csv", *args, cwd=tmp_path,
+                      snakefile=project, timeout=600)
+    assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
+    # no shear run's input exists yet: no input, param or resource function may open one
+    assert _planned_rules(project, tmp_path)["shear"] == 48
+    stages = [
+        ("a quasi-static checkpoint",
+         lambda: any((results / "quasistatic").rglob("checkpoint.json"))),
+        ("a shear chain midway", lambda: _chain_midway(results)),
+    ]
+    for what, ready in stages:
+        with open(tmp_path / "killed.out", "w") as out:
+            process = start_snakemake(*args, cwd=tmp_path, stdout=out, snakefile=project)
+            _kill_when(process, ready, what)
+        unlock = snakemake("--unlock", "--configfile", str(TINY), cwd=tmp_path,
+                           snakefile=project)
+        assert unlock.returncode == 0, unlock.stderr[-3000:]
+        assert _planned_rules(project, tmp_path)["shear"] > 0, what
+    last = snakemake(*args, cwd=tmp_path, snakefile=project, timeout=900)
+    assert last.returncode == 0, last.stdout[-3000:] + last.stderr[-3000:]
+    _assert_same_tables(tmp_path, campaign)
+
+
+def test_a_campaign_missing_two_rates_of_a_chain_resumes_to_the_same_tables(
+        project: Path, campaign: Path, tmp_path: Path):
+    """Two consecutive rates of one chain missing, as after an interruption before the tables
+    (the case that stopped the dry run while params read the previous rate's series): the
+    dry run plans them, the rate below them (its start changed) and the tables on, and the
+    campaign ends with the same tables."""
+    work = tmp_path / "work"
+    shutil.copytree(campaign, work, ignore=shutil.ignore_patterns("locks"))
+    results = work / "results" / "tiny"
+    chain = results / "shear" / "law~power1.5" / "nearfield~none" / "phi~0.85"
+    for rate in ("0.01", "0.001"):
+        for name in ("stress.h5", "final.data"):
+            (chain / f"rate_G~{rate}" / "seed~1" / name).unlink()
+    for folder in ("tables", "figures"):
+        shutil.rmtree(results / folder)
+    assert _planned_rules(project, work) == {
+        "shear": 3, "aggregate_statics": 1, "aggregate_quasistatic": 1, "fit_statics": 1,
+        "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}
+    result = snakemake("--cores", "2", "--configfile", str(TINY), cwd=work,
+                       snakefile=project, timeout=600)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    _assert_same_tables(work, campaign)
 
 
 def test_tables_cover_the_grid(campaign: Path):
@@ -241,9 +406,10 @@ def test_every_script_writes_its_log(campaign: Path):
     }
 
 
-def test_report_has_every_figure_with_its_caption(campaign: Path):
+def test_report_has_every_figure_with_its_caption(project: Path, campaign: Path):
     report = campaign / "report.html"
-    result = snakemake("--configfile", str(TINY), "--report", str(report), cwd=campaign)
+    result = snakemake("--configfile", str(TINY), "--report", str(report), cwd=campaign,
+                       snakefile=project)
     assert result.returncode == 0, result.stderr[-3000:]
     html = report.read_text(errors="replace")
     for name in FIGURE_NAMES:

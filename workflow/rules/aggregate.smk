@@ -12,8 +12,6 @@ rule aggregate_statics:
         ),
     log:
         logged(f"{TABLES}/statics.log"),
-    conda:
-        "../envs/spg.yaml"
     script:
         "../scripts/aggregate_statics.py"
 
@@ -34,8 +32,6 @@ rule aggregate_quasistatic:
         ),
     log:
         logged(f"{TABLES}/quasistatic.log"),
-    conda:
-        "../envs/spg.yaml"
     script:
         "../scripts/aggregate_quasistatic.py"
 
@@ -56,8 +52,6 @@ rule aggregate_flow:
         ),
     log:
         logged(f"{TABLES}/flow.log"),
-    conda:
-        "../envs/spg.yaml"
     params:
         ordering_threshold=config["ordering"]["threshold"],
     script:

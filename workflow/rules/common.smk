@@ -5,7 +5,7 @@ import sys
 from itertools import product
 from pathlib import Path
 
-from analysis import runtime
+from analysis import codehash, runtime
 from analysis.figure_names import FIGURE_NAMES
 
 
@@ -29,12 +29,13 @@ def check_config(cfg):
                 f"config key 'nearfield.{key}' has phi {extra} not in 'phi' {sorted(phis)}"
             )
     sh = cfg["shear"]
-    for key in ("law_rates", "law_integrator"):
-        unknown = sorted(set(sh[key]) - set(cfg["laws"]))
-        if unknown:
-            raise ValueError(
-                f"config key 'shear.{key}' names laws {unknown} not in 'laws' {cfg['laws']}"
-            )
+    # rates for a law not run are a mistake (a misspelt law?); an integrator per law is not:
+    # the default names the stiff laws, whether the campaign runs them or not
+    unknown = sorted(set(sh["law_rates"]) - set(cfg["laws"]))
+    if unknown:
+        raise ValueError(
+            f"config key 'shear.law_rates' names laws {unknown} not in 'laws' {cfg['laws']}"
+        )
     for section in ("shear", "quasistatic"):
         stop = cfg[section]
         if stop["strain_steady_min"] > stop["strain_max"]:
@@ -60,10 +61,16 @@ check_config(config)
 
 # every LAMMPS job goes through the launcher of the Python that runs snakemake (its
 # LAMMPS module finds the plugin; a bare `mpirun` in a profile is the one of its MPI)
-LAUNCH = f"{sys.executable} -m analysis.launcher"
+LAUNCH = f"{sys.executable} -m analysis.launcher --progress logs/{config['campaign']}/progress.txt"
 
 # inputs live in the repository, results in the working directory (--directory)
 INPUTS = str(Path(workflow.basedir) / "lammps_inputs")
+
+# the code that decides each LAMMPS job's result, by content: a param of its rule, so that an
+# edited input script or plugin source reruns exactly the jobs that read it
+# (analysis/codehash.py)
+CODE_HASH = {job: codehash.job_code_hash(job, Path(workflow.basedir))
+             for job in codehash.JOB_SCRIPTS}
 
 CAMPAIGN = config["campaign"]
 RESULTS = f"results/{CAMPAIGN}"
@@ -84,11 +91,10 @@ def rates_for(law):
     return [fmt(r) for r in sorted(rates, reverse=True)]
 
 
-def stop_rule_args(section, chunk_strain):
-    """Launcher options of the stop rule of a config section (shear or quasistatic), checked
-    every ``chunk_strain``."""
+def stop_rule_args(section):
+    """Launcher options of the stop rule of a config section (shear or quasistatic); the
+    strain between its checks is the run's plan, made when the job starts."""
     args = [
-        "--chunk-strain", format(chunk_strain, ".10g"),
         "--precision", section["precision"],
         "--strain-steady-min", section["strain_steady_min"],
         "--strain-max", section["strain_max"],
@@ -255,40 +261,50 @@ def shear_inputs(wildcards):
     return inputs
 
 
-def modulus_of(wildcards, input, needed_for):
-    """The modulus G (E*) of a run's (law, phi), from its statics."""
-    with open(input.modulus) as handle:
-        modulus = json.load(handle)["G"]
-    if not modulus > 0:
-        raise ValueError(
-            f"the modulus G of law={wildcards.law} phi={wildcards.phi} is {modulus} "
-            f"({input.modulus}): every stretch axis of every seed rearranged plastically, "
-            f"so {needed_for} cannot be set; use smaller statics.ddelta"
-        )
-    return modulus
+def shear_plan_config(law):
+    """The config a shear run's plan is made from (analysis/runtime.py, shear_plan): its law's
+    integrator and the step factors it may take, the strains of its stop rule and checkpoints,
+    N. No grid key: adding a rate or a law reruns no run; changing one of these reruns the
+    runs it may change."""
+    chosen = SHEAR["law_integrator"].get(law, SHEAR["integrator"])
+    keys = ["strain_max", "strain_restart", "strain_step_max", "fphi", "dt_safety"]
+    if chosen == "implicit":
+        keys.append("dt_implicit")
+    return {
+        "n_particles": config["n_particles"],
+        "shear": {**{key: SHEAR[key] for key in keys}, "integrator": chosen,
+                  "law_integrator": {}},
+        "jobs": {"checkpoint_minutes": JOBS["checkpoint_minutes"]},
+    }
 
 
-def rate_estar(wildcards, input):
-    """The applied rate eta_s*gdot/E* of a run (needs the modulus for rates in units of G)."""
-    rate = float(wildcards.rate)
-    if RATE_UNITS == "G":
-        rate *= modulus_of(wildcards, input, "the rates in units of G")
-    return format(rate, ".10g")
+def shear_plan_request(wildcards, input):
+    """What a shear run's plan is made from when its job starts (analysis/jobs.py,
+    make_plan): the statics' modulus and the previous rate's end state exist only then."""
+    return {
+        "config": shear_plan_config(wildcards.law),
+        "law": wildcards.law,
+        "nearfield": wildcards.nearfield,
+        "rate": float(wildcards.rate),
+        "rate_units": RATE_UNITS,
+        "seed": int(wildcards.seed),
+        "modulus_file": input.modulus,
+        "previous": input.get("previous"),
+    }
 
 
-def integrator(wildcards, input):
-    """The time integrator of a shear run (analysis/runtime.py, shear_integrator): its law's,
-    forward Euler with a near-field drag and where the implicit step cannot win."""
-    return runtime.shear_integrator(
-        config, wildcards.law, wildcards.nearfield, float(rate_estar(wildcards, input)),
-        int(wildcards.seed), input.modulus, input.get("previous"),
-    )
-
-
-def step_factor(chosen):
-    """The time step of a shear run with integrator ``chosen``: dt_safety, the fraction of the
-    stability bound (euler), or dt_implicit, G dt / eta_s (implicit)."""
-    return SHEAR["dt_implicit"] if chosen == "implicit" else SHEAR["dt_safety"]
+def quasistatic_plan_request(wildcards, input):
+    """What a quasi-static run's checkpoint spacing is made from when its job starts."""
+    return {
+        "config": {
+            "n_particles": config["n_particles"],
+            "quasistatic": {key: QUASISTATIC[key]
+                            for key in ("strain_max", "strain_restart", "dgamma")},
+            "jobs": {"checkpoint_minutes": JOBS["checkpoint_minutes"]},
+        },
+        "seed": int(wildcards.seed),
+        "modulus_file": input.modulus,
+    }
 
 
 def ghost_velocity(wildcards):
@@ -319,16 +335,13 @@ def _present(input):
 
 def shear_seconds(wildcards, input):
     """Expected one-core seconds of a shear run to strain_max, from the stiffness of its start
-    state (the end of the next higher rate, or the packing)."""
-    return runtime.shear_job_seconds(
-        config, float(rate_estar(wildcards, input)), wildcards.nearfield, int(wildcards.seed),
-        input.modulus, input.get("previous"), integrator=integrator(wildcards, input),
-    )
+    state (the end of the next higher rate, or the packing): its plan's."""
+    return runtime.shear_plan(**shear_plan_request(wildcards, input)).seconds
 
 
 def quasistatic_seconds(wildcards, input):
     """Expected one-core seconds of a quasi-static run to strain_max."""
-    return runtime.quasistatic_job_seconds(config, int(wildcards.seed), input.modulus)
+    return runtime.quasistatic_job_seconds(**quasistatic_plan_request(wildcards, input))
 
 
 def time_limit(seconds):
@@ -345,28 +358,21 @@ def time_limit(seconds):
     return minutes
 
 
-def chunk(section, seconds, wildcards, input):
-    """Strain between the checkpoints of a run: strain_restart, halved until a chunk is
-    expected to take at most jobs.checkpoint_minutes on one core."""
-    return runtime.chunk_strain(section["strain_max"], seconds(wildcards, input),
-                                section["strain_restart"], JOBS["checkpoint_minutes"])
-
-
 def shear_mem_mb(wildcards, attempt):
     """MB: LAMMPS takes ~5 kB per particle; the rest is Snakemake, mpirun and launchers."""
     return (1000 + config["n_particles"] // 20) * attempt
 
 
 # keys that say which runs exist, not how one runs: no run records them, so that adding a
-# rate (or a near-field series) adds runs and reruns none; and the integrator keys, which
-# each run records as its own integrator and step factor, so that a change reruns only the
-# runs it changes
+# rate (or a near-field series) adds runs and reruns none; and the integrator keys, of which
+# a run's settings hold its own law's (shear_plan_config), so that a change reruns only the
+# runs of the laws it changes
 GRID_KEYS = {"shear": ("rates", "law_rates", "integrator", "law_integrator", "dt_safety",
                        "dt_implicit")}
 
 
 def provenance(*sections):
-    """The config keys a job used, recorded in its HDF5 file (and so part of its params)."""
+    """The config keys a job used, recorded in its HDF5 file and part of its settings param."""
     keys = ("campaign", "n_particles", "polydispersity", "radius_distribution", "packing")
     recorded = {key: config[key] for key in keys}
     for section in sections:
@@ -383,17 +389,60 @@ def all_run_files(name):
     return [f"{RUN_DIR.format(**run)}/{name}" for run in flow_grid()]
 
 
+# ---- what decides each LAMMPS job's result besides its input files: a param of wildcards
+# only, since Snakemake compares no param derived from input or output files (the launcher
+# arguments, which name them), so that a change of the job's code (CODE_HASH) or of a config
+# key it reads reruns it
+
+
+def _settings(job, **sections):
+    return json.dumps({"code": CODE_HASH[job], **sections}, sort_keys=True)
+
+
+def compress_settings(wildcards):
+    return _settings("compress", packing={k: config["packing"][k] for k in ("dphi", "ftol_rel")})
+
+
+def statics_settings(wildcards):
+    statics = {k: config["statics"][k] for k in ("ddelta", "dgamma", "nsteps")}
+    return _settings("statics", statics=statics, ftol_rel=config["packing"]["ftol_rel"])
+
+
+def quasistatic_settings(wildcards):
+    return _settings("quasistatic", run=provenance("quasistatic"),
+                     checkpoint_minutes=JOBS["checkpoint_minutes"])
+
+
+def shear_settings(wildcards):
+    return _settings("shear", run=provenance("shear"), plan=shear_plan_config(wildcards.law))
+
+
 # ---- launcher arguments of each LAMMPS job
 
 
-def compress_params(wildcards):
+def compress_start(wildcards):
+    """Input function: the start of the compression to phi, the packing at the next lower phi
+    of the campaign or, for the lowest, the hard-sphere packing (so that adding a phi above
+    the others reruns no compression of theirs)."""
+    phis = sorted(PHIS, key=float)
+    if wildcards.phi not in phis:
+        raise ValueError(f"phi {wildcards.phi} is not one of the campaign's phi {phis}")
+    i = phis.index(wildcards.phi)
+    if i == 0:
+        return PACKING_LS.format(seed=wildcards.seed)
+    return PACKING.format(law=wildcards.law, seed=wildcards.seed, phi=phis[i - 1])
+
+
+def compress_params(wildcards, input, output):
+    """Launcher arguments of the compression of one (law, seed) to one phi: its start file and
+    target only (no list of every phi, which would rerun it when a phi is added)."""
     return job_args(
-        "compress", "--input", f"{INPUTS}/in.compress",
+        "compress", "--input", f"{INPUTS}/in.compress", "--code-hash", CODE_HASH["compress"],
         inputs=INPUTS,
-        data_in=PACKING_LS.format(**wildcards),
+        data_in=input.start,
         law=law_args(wildcards.law),
-        target=PHIS,
-        outdir=res("packings/law~{law}/seed~{seed}").format(**wildcards),
+        target=wildcards.phi,
+        data_out=output.packing,
         dphi=config["packing"]["dphi"],
         ftol_rel=config["packing"]["ftol_rel"],
     )
@@ -401,7 +450,7 @@ def compress_params(wildcards):
 
 def statics_params(wildcards, input, output):
     return job_args(
-        "statics", "--input", f"{INPUTS}/in.statics",
+        "statics", "--input", f"{INPUTS}/in.statics", "--code-hash", CODE_HASH["statics"],
         inputs=INPUTS,
         data_in=input.packing,
         law=law_args(wildcards.law),
@@ -429,7 +478,8 @@ def quasistatic_params(wildcards, input):
         "quasistatic", "--input", f"{INPUTS}/in.quasistatic", "--outdir", run_dir,
         "--start", input.packing, "--h5", f"{run_dir}/stress.h5",
         "--attrs", json.dumps(attrs),
-        *stop_rule_args(QUASISTATIC, chunk(QUASISTATIC, quasistatic_seconds, wildcards, input)),
+        "--plan", json.dumps(quasistatic_plan_request(wildcards, input)),
+        "--code-hash", CODE_HASH["quasistatic"], *stop_rule_args(QUASISTATIC),
         data_in=input.packing,
         law=law_args(wildcards.law),
         inputs=INPUTS,
@@ -441,11 +491,10 @@ def quasistatic_params(wildcards, input):
 
 
 def shear_params(wildcards, input):
-    """Launcher arguments of one shear run: its HDF5 attributes, stop rule, LAMMPS variables."""
+    """Launcher arguments of one shear run: its HDF5 attributes, stop rule, plan request and
+    LAMMPS variables (the plan's own, rate, integrator, time step and chunks, are set when the
+    job starts)."""
     run_dir = RUN_DIR.format(**wildcards)
-    rate = rate_estar(wildcards, input)
-    chunk_strain = chunk(SHEAR, shear_seconds, wildcards, input)
-    chosen = integrator(wildcards, input)
     attrs = {
         "law": wildcards.law,
         "nearfield": wildcards.nearfield,
@@ -454,26 +503,18 @@ def shear_params(wildcards, input):
         "rate_units": RATE_UNITS,
         "seed": int(wildcards.seed),
         "n_particles": config["n_particles"],
-        "rate_Estar": float(rate),
-        "integrator": chosen,
-        "dt_factor": step_factor(chosen),
         "config": provenance("shear"),
     }
     return job_args(
         "shear", "--input", f"{INPUTS}/in.shear", "--outdir", run_dir,
         "--start", input.start, "--h5", f"{run_dir}/stress.h5",
-        "--attrs", json.dumps(attrs), *stop_rule_args(SHEAR, chunk_strain),
+        "--attrs", json.dumps(attrs), "--plan", json.dumps(shear_plan_request(wildcards, input)),
+        "--code-hash", CODE_HASH["shear"], *stop_rule_args(SHEAR),
         data_in=input.start,
         law=law_args(wildcards.law),
         nearfield=nearfield_args(wildcards.nearfield),
         ghost_velocity=ghost_velocity(wildcards),
-        rate=rate,
         strain_sample=SHEAR["strain_sample"],
-        strain_restart=format(chunk_strain, ".10g"),
-        integrator=chosen,
-        dt_factor=step_factor(chosen),
-        modulus=format(modulus_of(wildcards, input, "the implicit time step"), ".10g")
-        if chosen == "implicit" else "0",
         strain_step_max=SHEAR["strain_step_max"],
         fphi=SHEAR["fphi"],
         outdir=run_dir,

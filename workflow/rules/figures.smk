@@ -20,7 +20,5 @@ rule figure:
         logged(f"{FIGURES}/{{figure}}.log"),
     wildcard_constraints:
         figure="|".join(FIGURE_NAMES),
-    conda:
-        "../envs/spg.yaml"
     script:
         "../scripts/figure.py"

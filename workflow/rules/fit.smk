@@ -13,8 +13,6 @@ rule fit_statics:
         ),
     log:
         logged(f"{TABLES}/fits_statics.log"),
-    conda:
-        "../envs/spg.yaml"
     script:
         "../scripts/fit_statics.py"
 
@@ -35,8 +33,6 @@ rule fit_flow:
         ),
     log:
         logged(f"{TABLES}/fits_flow.log"),
-    conda:
-        "../envs/spg.yaml"
     params:
         rate_G_max=config["fits"]["hb_rate_G_max"],
     script:

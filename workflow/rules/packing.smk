@@ -1,5 +1,6 @@
 # Stage 1: packings. Hard-sphere growth to close packing per seed, then per
-# law a compression in LAMMPS through every phi of the campaign.
+# (law, seed, phi) a compression in LAMMPS from the packing at the next lower
+# phi of the campaign (the hard-sphere packing for the lowest phi).
 
 
 rule packing:
@@ -9,8 +10,6 @@ rule packing:
         logged(PACKING_LS.replace(".data", ".log")),
     benchmark:
         benched(PACKING_LS.replace(".data", ".tsv"))
-    conda:
-        "../envs/spg.yaml"
     params:
         n_particles=config["n_particles"],
         polydispersity=config["polydispersity"],
@@ -23,17 +22,16 @@ rule packing:
 
 rule compress:
     input:
-        data=PACKING_LS,
+        start=compress_start,
     output:
-        packings=expand(PACKING, phi=PHIS, allow_missing=True),
+        packing=PACKING,
     log:
-        logged(res("packings/law~{law}/seed~{seed}/compress.log")),
+        logged(PACKING.replace("packing.data", "compress.log")),
     benchmark:
-        benched(res("packings/law~{law}/seed~{seed}/compress.tsv"))
-    conda:
-        "../envs/spg.yaml"
+        benched(PACKING.replace("packing.data", "compress.tsv"))
     params:
-        describe=describe("compression", "law", "seed"),
+        describe=describe("compression", "law", "seed", "phi"),
         args=compress_params,
+        settings=compress_settings,
     shell:
         f"{LAUNCH} --log {{log}} --describe '{{params.describe}}' {{params.args}}"

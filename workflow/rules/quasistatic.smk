@@ -15,8 +15,6 @@ rule quasistatic:
         logged(f"{QS_DIR}/lammps.log"),
     benchmark:
         benched(f"{QS_DIR}/lammps.tsv")
-    conda:
-        "../envs/spg.yaml"
     resources:
         runtime=time_limit(quasistatic_seconds),
         mem_mb=shear_mem_mb,
@@ -26,6 +24,7 @@ rule quasistatic:
         mpi=mpi_command,
         describe=describe("quasi-static run", "law", "phi", "seed"),
         args=quasistatic_params,
+        settings=quasistatic_settings,
     shell:
         f"{LAUNCH} --mpi '{{params.mpi}}' --log {{log}} --describe '{{params.describe}}'"
         " {params.args}"

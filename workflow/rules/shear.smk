@@ -13,8 +13,6 @@ rule shear:
         logged(f"{RUN_DIR}/lammps.log"),
     benchmark:
         benched(f"{RUN_DIR}/lammps.tsv")
-    conda:
-        "../envs/spg.yaml"
     resources:
         runtime=time_limit(shear_seconds),
         mem_mb=shear_mem_mb,
@@ -25,6 +23,7 @@ rule shear:
         mpi=mpi_command,
         describe=describe("shear run", "law", "nearfield", "phi", "rate", "seed"),
         args=shear_params,
+        settings=shear_settings,
     shell:
         f"{LAUNCH} --mpi '{{params.mpi}}' --log {{log}} --describe '{{params.describe}}'"
         " {params.args}"

@@ -12,11 +12,10 @@ rule statics:
         logged(f"{STATICS_DIR}/lammps.log"),
     benchmark:
         benched(f"{STATICS_DIR}/lammps.tsv")
-    conda:
-        "../envs/spg.yaml"
     params:
         describe=describe("statics", "law", "phi", "seed"),
         args=statics_params,
+        settings=statics_settings,
     shell:
         f"{LAUNCH} --log {{log}} --describe '{{params.describe}}' {{params.args}}"
         " && rm -f {output.protocol}.ref.dump"
@@ -30,8 +29,6 @@ rule modulus:
         modulus=MODULUS,
     log:
         logged(MODULUS.replace(".json", ".log")),
-    conda:
-        "../envs/spg.yaml"
     params:
         seeds=SEEDS,
         rattler_contacts=config["statics"]["rattler_contacts"],

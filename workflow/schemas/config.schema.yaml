@@ -4,6 +4,17 @@ description: >
   modulus E* = 1, solvent viscosity eta_s = 1.
 type: object
 additionalProperties: false
+$defs:
+  law:
+    description: >
+      An elastic force law of pair_style spg: 'power<n>', the power law eps^n with any
+      exponent n > 1 that the plugin accepts (it refuses n <= 1), written as a plain
+      decimal without leading or trailing zeros (power1.5, power2, power2.5, power3,
+      power5, power10; not power1, power0.5, power2.0 or power1e3), or 'piecewise', the
+      piecewise generalized Hertz law. The same pattern names the laws of
+      shear.law_rates and shear.law_integrator.
+    type: string
+    pattern: "^(piecewise|power(([2-9]|[1-9][0-9]+)(\\.[0-9]*[1-9])?|1\\.[0-9]*[1-9]))$"
 required: [campaign, n_particles, polydispersity, radius_distribution, seeds, laws, phi,
            packing, statics, quasistatic, shear, nearfield, ordering, fits, jobs]
 properties:
@@ -39,12 +50,10 @@ properties:
     uniqueItems: true
   laws:
     description: >
-      Elastic force laws: power laws eps^n with n = 1.5 (Hertz), 3, 5, and the
-      piecewise generalized Hertz law.
+      Elastic force laws: power laws eps^n, 'power<n>' with any n > 1 (power1.5 is
+      Hertz; the study's are n = 1.5, 3, 5), and the piecewise generalized Hertz law.
     type: array
-    items:
-      type: string
-      enum: [power1.5, power3, power5, piecewise]
+    items: {$ref: "#/$defs/law"}
     minItems: 1
     uniqueItems: true
   phi:
@@ -106,7 +115,7 @@ properties:
         type: integer
         minimum: 1
         maximum: 12
-        default: 5
+        default: 4
   quasistatic:
     description: >
       Athermal quasi-static shear per (law, phi, seed), the zero-rate limit: affine
@@ -207,7 +216,7 @@ properties:
         default: {}
         additionalProperties: false
         patternProperties:
-          "^(power1\\.5|power3|power5|piecewise)$":
+          "^(piecewise|power(([2-9]|[1-9][0-9]+)(\\.[0-9]*[1-9])?|1\\.[0-9]*[1-9]))$":
             type: array
             items: {type: number, exclusiveMinimum: 0.0, maximum: 1.0}
             minItems: 1
@@ -234,7 +243,7 @@ properties:
         type: number
         exclusiveMinimum: 0.0
         maximum: 1.0
-        default: 0.02
+        default: 0.05
       strain_transient_min:
         description: >
           The steady window never starts before this strain: the start-up transient
@@ -265,8 +274,8 @@ properties:
       integrator:
         description: >
           Time integrator of the shear runs (fix spg/overdamped): euler, forward Euler
-          (MODEL.md's scheme; its step is bound by the stability of the stiffest contact
-          modes), or implicit, linearly implicit Euler (its step is bound by accuracy;
+          (the specified scheme, docs/model.md#integrators; its step is bound by the
+          stability of the stiffest contact modes), or implicit, linearly implicit Euler (its step is bound by accuracy;
           no near-field drag). docs/plugin.md, "Integrators".
         type: string
         enum: [euler, implicit]
@@ -275,12 +284,14 @@ properties:
         description: >
           Integrator per law, replacing 'integrator' for the laws listed: the stiff laws,
           whose Euler step is far below what their accuracy needs (bench/bench_integrator.out).
-          The near-field runs always use euler.
+          The near-field runs always use euler. Laws listed here that the campaign does not
+          run are ignored. Default: the stiff laws power5 and piecewise take the implicit step
+          (as in config/config.yaml).
         type: object
-        default: {}
+        default: {power5: implicit, piecewise: implicit}
         additionalProperties: false
         patternProperties:
-          "^(power1\\.5|power3|power5|piecewise)$":
+          "^(piecewise|power(([2-9]|[1-9][0-9]+)(\\.[0-9]*[1-9])?|1\\.[0-9]*[1-9]))$":
             type: string
             enum: [euler, implicit]
       dt_safety:
@@ -330,8 +341,7 @@ properties:
     properties:
       law:
         description: Force law of the near-field runs; must also be listed in laws.
-        type: string
-        enum: [power1.5, power3, power5, piecewise]
+        $ref: "#/$defs/law"
         default: piecewise
       ehd_phi:
         description: Volume fractions with elastohydrodynamic drag on (each must be in phi).
@@ -358,7 +368,7 @@ properties:
         description: Layering score above which a run is flagged as ordered.
         type: number
         exclusiveMinimum: 0.0
-        default: 0.1
+        default: 0.15
   fits:
     description: Choices of the flow-curve fits.
     type: object
@@ -371,7 +381,7 @@ properties:
           on the non-affine motion only, and a single power law no longer holds.
         type: [number, "null"]
         exclusiveMinimum: 0.0
-        default: null
+        default: 1.0e-2
   jobs:
     description: >
       How the long LAMMPS jobs (shear and quasi-static runs) are cut into checkpointed
