@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from analysis.elastic import ElasticConstants
 from analysis.errors import TooFewPointsError
 from analysis.io import Configuration, StaticsProtocol
 from analysis.statics import (
@@ -21,7 +22,7 @@ from analysis.statics import (
     modulus_from_shear,
     modulus_from_stretch,
 )
-from analysis.steady import statistical_inefficiency, steady_stresses
+from analysis.steady import mean_errors, steady_stresses
 from analysis.structure import is_ordered, layering_order
 
 
@@ -55,10 +56,17 @@ def even_part(
     return d, du
 
 
+#: Linear-response moduli of statics.csv: the volume-preserving stretches and simple shears.
+STRETCH_MODES = ("x", "y", "z")
+SHEAR_MODES = ("yz", "xz", "xy")
+
+
 def statics_record(
-    protocol: StaticsProtocol, contact_pairs: np.ndarray, rattler_contacts: int
+    protocol: StaticsProtocol, contact_pairs: np.ndarray, rattler_contacts: int,
+    elastic: ElasticConstants,
 ) -> dict[str, Any]:
-    """Contacts, overlap and the two shear moduli of one packing.
+    """Contacts, overlap, the linear-response moduli and the two protocols' moduli of one
+    packing.
 
     Parameters
     ----------
@@ -68,13 +76,21 @@ def statics_record(
         Shape (M, 2): ids of the contacting pairs of the reference state.
     rattler_contacts
         Particles with fewer contacts are rattlers.
+    elastic
+        The linear-response elastic constants of the reference state
+        (:func:`analysis.elastic.elastic_constants`).
 
     Returns
     -------
     dict
-        ``N``, ``G`` (median over the axes of 2 dU / (3 delta^2 V)), ``G_spread``,
+        ``N``; ``G``, the isotropic (Voigt) average of the relaxed elastic constants, the
+        modulus that scales the rates; ``G_lr_x``, ``G_lr_y``, ``G_lr_z`` and ``G_lr_yz``,
+        ``G_lr_xz``, ``G_lr_xy``, its volume-preserving stretches and simple shears, with their
+        means ``G_lr_stretch`` and ``G_lr_shear``; ``lambda_min`` (E* R), the lowest
+        non-trivial Hessian eigenvalue, and ``lambda_tol``, its tolerance; the protocols:
+        ``G_stretch`` (median over the axes of 2 dU / (3 delta^2 V)), ``G_spread``,
         ``n_plastic_axes``, ``G_x``, ``G_y``, ``G_z``, ``G_shear`` (d sigma_xy / d gamma),
-        ``G_shear_stderr``, ``Z``, ``Z_no_rattlers``, ``n_rattlers``, ``eps_mean``; E*; and
+        ``G_shear_stderr``; ``Z``, ``Z_no_rattlers``, ``n_rattlers``, ``eps_mean``; E*; and
         ``dt_stable_fphi1``, the stability bound of the overdamped time step at fphi = 1.
     """
     ids = np.arange(1, protocol.n_particles + 1)
@@ -100,7 +116,16 @@ def statics_record(
     )
     record: dict[str, Any] = {
         "N": protocol.n_particles,
-        "G": combined.G,
+        "G": elastic.G_iso,
+        **{f"G_lr_{m}": float(g) for m, g in zip(STRETCH_MODES, elastic.stretch_moduli,
+                                                 strict=True)},
+        **{f"G_lr_{m}": float(g) for m, g in zip(SHEAR_MODES, elastic.shear_moduli,
+                                                 strict=True)},
+        "G_lr_stretch": float(np.mean(elastic.stretch_moduli)),
+        "G_lr_shear": float(np.mean(elastic.shear_moduli)),
+        "lambda_min": elastic.lambda_min,
+        "lambda_tol": elastic.eigen_tolerance,
+        "G_stretch": combined.G,
         "G_spread": combined.spread,
         "n_plastic_axes": combined.n_plastic,
     }
@@ -169,30 +194,23 @@ def flow_record(
     }
 
 
-def _mean_sem(values: np.ndarray) -> tuple[float, float]:
-    """Mean and its standard error sqrt(g var / n) of a correlated series (g: statistical
-    inefficiency), as the stop rule computes it."""
-    n = values.size
-    if n < 2:
-        return float(values.mean()) if n else np.nan, np.nan
-    g = statistical_inefficiency(values)
-    return float(values.mean()), float(np.sqrt(g * values.var(ddof=1) / n))
-
-
 def quasistatic_record(frame: pd.DataFrame, attrs: dict[str, Any]) -> dict[str, Any]:
     """Yield stress and normal-stress differences of one quasi-static run.
 
     The means are over the steady window ``strain >= attrs["strain_transient"]`` of the
     per-step series (after each step's relaxation): sigma_y = <sigma_xy>, N1_y =
-    <sigma_xx - sigma_yy>, N2_y = <sigma_yy - sigma_zz>, each with the standard error of its
-    mean from its statistical inefficiency. Stresses in E*.
+    <sigma_xx - sigma_yy>, N2_y = <sigma_yy - sigma_zz>, each with the error of its mean
+    (``_err``, the stop rule's and the shear tables' estimator, small-sample factor
+    included, the three stresses pooled,
+    :func:`analysis.steady.mean_errors`) and its effectively independent samples
+    (``_neff``). Stresses in E*.
     """
     window = frame["strain"].to_numpy() >= float(attrs["strain_transient"])
     part = frame[window]
     series = {
-        "sigma_y": part["sigma_xy"].to_numpy(),
-        "N1_y": (part["sigma_xx"] - part["sigma_yy"]).to_numpy(),
-        "N2_y": (part["sigma_yy"] - part["sigma_zz"]).to_numpy(),
+        "sigma_y": part["sigma_xy"].to_numpy(dtype=float),
+        "N1_y": (part["sigma_xx"] - part["sigma_yy"]).to_numpy(dtype=float),
+        "N2_y": (part["sigma_yy"] - part["sigma_zz"]).to_numpy(dtype=float),
     }
     record: dict[str, Any] = {
         "law": attrs["law"],
@@ -200,8 +218,13 @@ def quasistatic_record(frame: pd.DataFrame, attrs: dict[str, Any]) -> dict[str, 
         "seed": int(attrs["seed"]),
         "N": int(attrs["n_particles"]),
     }
-    for name, values in series.items():
-        record[name], record[f"{name}_err"] = _mean_sem(values)
+    if len(part) >= 2:
+        for name, error in mean_errors(series).items():
+            record |= {name: error.mean, f"{name}_err": error.sem, f"{name}_neff": error.n_eff}
+    else:
+        for name, values in series.items():
+            record |= {name: float(values.mean()) if values.size else np.nan,
+                       f"{name}_err": np.nan, f"{name}_neff": np.nan}
     strain = part["strain"].to_numpy()
     record |= {
         "dgamma": float(attrs["dgamma"]),

@@ -38,7 +38,7 @@ JOB_SCRIPTS = {
 #: Bumped by hand when the Python that drives the LAMMPS runs or decides where they stop
 #: changes a result (analysis/jobs.py, analysis/steady.py's stop rule, analysis/runtime.py's
 #: chunks and integrator choice); tests/analysis/test_steady.py pins the estimator to it.
-DRIVER_VERSION = 2
+DRIVER_VERSION = 3
 
 _INCLUDE = re.compile(r"\$\{inputs\}/([A-Za-z0-9_.-]+)")
 _PLUGIN_SOURCES = ("*.cpp", "*.h", "CMakeLists.txt", "cmake/*")

@@ -5,12 +5,15 @@ the t distribution with n - p degrees of freedom, and the reduced chi-square.
 
 Weighting: with ``sigma`` (standard deviations of y, shape (n,)) the residuals are
 (f - y) / sigma and the covariance is taken as absolute, (J^T J)^-1 (``absolute_sigma=True`` in
-scipy's terms; the phi fits also accept ``absolute_sigma=False`` for relative weights, the
-covariance then being scaled by chi2_red); without ``sigma`` the fit is unweighted and the
-covariance is scaled by the residual variance s^2 = sum (f - y)^2 / (n - p), which is then what
-``chi2_red`` reports. The 95% intervals use the t quantile with n - p degrees of freedom in
-every case; with exactly known sigma this is conservative (a normal quantile would do), with
-sigma estimated from a few seeds it is the safer choice.
+scipy's terms), widened by the Birge ratio where the points scatter beyond their errors:
+cov = (J^T J)^-1 max(chi2_red, 1) (``FitResult.birge`` = sqrt(max(chi2_red, 1))); the phi fits
+also accept ``absolute_sigma=False`` for relative weights, the covariance then being scaled by
+chi2_red; without ``sigma`` the fit is unweighted and the covariance is scaled by the residual
+variance s^2 = sum (f - y)^2 / (n - p), which is then what ``chi2_red`` reports. The master
+fits can instead add a collapse scatter to every point's error, fitted so that chi2_red = 1
+(:func:`fit_master_curve`, ``scatter``). The 95% intervals use the t quantile with n - p
+degrees of freedom in every case; with exactly known sigma this is conservative (a normal
+quantile would do), with sigma estimated from a few seeds it is the safer choice.
 
 Models (x is phi for the statics, the shear rate or the reduced rate for the flow curves)
 
@@ -107,6 +110,18 @@ class FitResult:
         Free parameters pinned at a bound of the fit, name -> ``"lower"`` or ``"upper"``:
         the optimum is on the bound and the unconstrained optimum lies beyond it (their
         intervals are then not meaningful as confidence intervals).
+    birge : float
+        Factor sqrt(max(chi2_red, 1)) by which the standard errors of a weighted fit were
+        widened (the Birge ratio where the points scatter beyond their errors; 1 otherwise,
+        and for unweighted or relatively weighted fits, whose covariance is scaled by
+        chi2_red anyway).
+    scatter : float
+        Collapse scatter s added in quadrature to every point's error (sqrt(sigma_i^2 + s^2),
+        or sqrt(sigma_i^2 + (s f_i)^2) relative to the fitted curve f), fitted so that
+        chi2_red = 1 (:func:`fit_master_curve` with ``scatter``); 0 otherwise.
+    chi2_red_errors : float
+        The reduced chi-square of the fitted curve with the points' own errors alone (equal
+        to ``chi2_red`` without a scatter term).
     """
 
     model: str
@@ -120,6 +135,9 @@ class FitResult:
     weighted: bool = False
     fixed_err: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     at_bound: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+    birge: float = 1.0
+    scatter: float = 0.0
+    chi2_red_errors: float = float("nan")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "names", tuple(self.names))
@@ -164,7 +182,8 @@ class FitResult:
         return float("nan"), float("nan")
 
     def as_dict(self) -> dict[str, Any]:
-        """Flat record: model, n_points, chi2_red, weighted, and for every parameter (free and
+        """Flat record: model, n_points, chi2_red, weighted, birge, scatter, chi2_red_errors,
+        and for every parameter (free and
         fixed, in model order) ``name``, ``name_lo``, ``name_hi``, ``name_stderr`` (NaN
         intervals for fixed ones, and NaN errors unless given in ``fixed_err``), plus ``fixed``
         and ``at_bound`` (comma-separated names)."""
@@ -175,6 +194,9 @@ class FitResult:
             "weighted": self.weighted,
             "fixed": ",".join(self.fixed),
             "at_bound": ",".join(self.at_bound),
+            "birge": self.birge,
+            "scatter": self.scatter,
+            "chi2_red_errors": self.chi2_red_errors,
         }
         errors = self.stderr
         for name in MODELS[self.model].names:
@@ -337,6 +359,8 @@ def _run(
         cov_free = (vt.T / singular**2) @ vt
         if sigma is None or not absolute_sigma:
             cov_free = cov_free * chi2_red
+        else:  # Birge: points that scatter beyond their errors widen the intervals
+            cov_free = cov_free * max(chi2_red, 1.0)
     else:
         cov_free = np.full((k, k), np.nan)
     cov_full = np.zeros((full.size, full.size))
@@ -365,6 +389,9 @@ def _run(
         fixed=fixed,
         weighted=sigma is not None,
         at_bound={names_all[free[i]]: side for i, side in at_bound.items()},
+        birge=(float(np.sqrt(max(chi2_red, 1.0))) if sigma is not None and absolute_sigma
+               else 1.0),
+        chi2_red_errors=chi2_red,
     )
 
 
@@ -733,12 +760,18 @@ def _propagate_held_offset(result: FitResult, model: str, x: Any, y: Any, sigma:
     )
 
 
+#: Forms of the collapse scatter of :func:`fit_master_curve`: s added in quadrature to every
+#: point's error (``"absolute"``, units of y) or s times the fitted curve (``"relative"``).
+SCATTER_FORMS: tuple[str, ...] = ("absolute", "relative")
+
+
 def fit_master_curve(
     x: np.ndarray,
     y: np.ndarray,
     sigma: np.ndarray | None = None,
     offset: float | None = None,
     offset_err: float | None = None,
+    scatter: str | None = None,
 ) -> FitResult:
     """Fit a master curve y = offset + k x^m (e.g. sigma/sigma_y = 1 + k (eta_s gdot/G)^m).
 
@@ -755,21 +788,72 @@ def fit_master_curve(
     offset_err
         Standard error of the held offset, propagated into k and m as
         :func:`fit_herschel_bulkley` does for ``yield_fixed_err``.
+    scatter
+        None, or a collapse scatter added in quadrature to every point's error:
+        ``"absolute"``, sqrt(sigma_i^2 + s^2) (s in units of y), or ``"relative"``,
+        sqrt(sigma_i^2 + (s f(x_i))^2) with f the fitted curve (s a fraction); s is fitted so
+        that chi2_red = 1 (s = 0 where the points' errors alone give chi2_red <= 1). The
+        curves of different phi do not collapse to within their errors (normalisation by
+        sigma_y and G, finite size), and without the term the fit follows the few most
+        precise points. Alternates the fit at fixed s (and f) with the solution of
+        sum r_i^2 / (sigma_i^2 + s^2 f_i^2) = n - p at fixed residuals r_i, to a relative
+        1e-6 in s. Needs ``sigma``.
 
     Returns
     -------
     FitResult
-        Model ``master_curve``; free parameters (offset, k, m) or (k, m).
+        Model ``master_curve``; free parameters (offset, k, m) or (k, m); ``scatter`` holds s
+        and ``chi2_red_errors`` the reduced chi-square with the points' own errors.
 
     Raises
     ------
-    As :func:`fit_herschel_bulkley`.
+    As :func:`fit_herschel_bulkley`; ValueError for ``scatter`` without ``sigma`` or not one
+    of :data:`SCATTER_FORMS`.
     """
     if offset_err is not None and offset is None:
         raise ValueError(f"offset_err={offset_err!r}: needs offset")
+    if scatter is not None and scatter not in SCATTER_FORMS:
+        raise ValueError(f"scatter={scatter!r}: one of {SCATTER_FORMS} or None")
+    if scatter is not None and sigma is None:
+        raise ValueError(f"scatter={scatter!r}: needs sigma")
     result = _fit_offset_power("master_curve", x, y, sigma, offset, "x")
+    extra = 0.0
+    if scatter is not None:
+        xx = np.asarray(x, dtype=float)
+        yy = np.asarray(y, dtype=float)
+        base = np.asarray(sigma, dtype=float)
+        shape = np.ones_like(base)
+        for _ in range(100):
+            if scatter == "relative":
+                shape = np.abs(result.predict(xx))
+            residual = result.predict(xx) - yy
+            new = _scatter_for_unit_chi2(residual, base, shape, result.dof)
+            converged = abs(new - extra) <= 1e-6 * max(new, extra)
+            extra = new
+            if extra == 0.0 or converged:
+                break
+            result = _fit_offset_power("master_curve", x, y, np.hypot(base, extra * shape),
+                                       offset, "x")
+        if extra > 0.0:
+            sigma = np.hypot(base, extra * shape)
+        own = float(np.sum(((result.predict(xx) - yy) / base) ** 2) / result.dof)
+        result = dataclasses.replace(result, scatter=extra, chi2_red_errors=own)
     return _propagate_held_offset(result, "master_curve", x, y, sigma, offset, offset_err, "x",
                                   "offset_err")
+
+
+def _scatter_for_unit_chi2(residual: np.ndarray, sigma: np.ndarray, shape: np.ndarray,
+                           dof: int) -> float:
+    """s >= 0 with sum r_i^2 / (sigma_i^2 + s^2 shape_i^2) = dof (0 if the sum is <= dof at
+    s = 0)."""
+    def excess(s2: float) -> float:
+        return float(np.sum(residual**2 / (sigma**2 + s2 * shape**2))) - dof
+
+    if excess(0.0) <= 0.0:
+        return 0.0
+    high = float(np.sum(residual**2 / shape**2)) / dof  # excess(high) <= 0
+    s2 = optimize.brentq(excess, 0.0, high, xtol=1e-14 * high, rtol=1e-12)
+    return float(np.sqrt(s2))
 
 
 def experimental_master_curve(x: np.ndarray) -> np.ndarray:

@@ -3,7 +3,11 @@
 ``python -m analysis.jobs JOB --input in.X --var NAME VALUE ... [options]`` (under ``mpirun -n
 K`` on K ranks) drives LAMMPS through its Python module, with the SPG plugin loaded:
 
-- ``compress`` and ``statics`` run their input file as it is;
+- ``compress`` runs its input file, then makes the packing mechanically stable: while the
+  lowest non-trivial Hessian eigenvalue is negative (compute spg/elastic), it pushes the
+  packing along that mode and relaxes it again, and writes the stable packing;
+- ``statics`` runs its input file, then the linear-response elastic constants of the
+  relaxed reference state (``--elastic``: a JSON record, :func:`analysis.elastic.to_record`);
 - ``shear`` runs the set-up of ``in.shear`` and then the constant-rate shear in chunks of
   ``--chunk-strain``: after each chunk a checkpoint, a progress line and the stop rule
   (:func:`analysis.steady.steady_state` on sigma_xy); at the end the end state and the HDF5
@@ -42,8 +46,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis import checkpoint, runtime
-from analysis.io import read_lammps_columns, write_text, write_timeseries
+from analysis import checkpoint, elastic, runtime
+from analysis.io import read_lammps_columns, write_json, write_text, write_timeseries
 from analysis.lammps_plugin import open_lammps
 from analysis.provenance import software_versions
 from analysis.steady import SteadyState, steady_state, stress_drops
@@ -93,12 +97,17 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
                         help="the steady window never starts before this strain")
     parser.add_argument("--plan", help="JSON: what the run's plan is made from when the job "
                         "starts (shear: analysis.runtime.shear_plan; quasistatic: its chunks)")
+    parser.add_argument("--elastic", help="statics: JSON record of the elastic constants")
+    parser.add_argument("--rattler-contacts", type=int, default=4,
+                        help="compress, statics: atoms with fewer contacts are rattlers")
     parser.add_argument("--code-hash", default="",
                         help="hash of the code that decides the result (analysis/codehash.py)")
     args = parser.parse_args(argv)
     if args.job in ("shear", "quasistatic"):
         if not (args.outdir and args.h5):
             parser.error(f"job {args.job} needs --outdir and --h5")
+    if args.job == "statics" and not args.elastic:
+        parser.error("job statics needs --elastic")
     return args
 
 
@@ -219,14 +228,18 @@ def _verdict_attrs(verdict: SteadyState) -> dict[str, Any]:
     }
 
 
-def _rule(args: argparse.Namespace, strain: np.ndarray, sigma: np.ndarray,
+def _rule(args: argparse.Namespace, strain: np.ndarray, stress: dict[str, np.ndarray],
           at_end: bool) -> SteadyState:
-    """The stop rule on the sigma_xy series; ``at_end``: the run reached strain_max (its last
-    sample may lie a little before it)."""
+    """The stop rule on the sigma_xy series of ``stress`` (columns sigma_xx, sigma_yy,
+    sigma_zz, sigma_xy), its error pooled with N1 and N2 as the tables pool them;
+    ``at_end``: the run reached strain_max (its last sample may lie a little before it)."""
+    companions = {"N1": stress["sigma_xx"] - stress["sigma_yy"],
+                  "N2": stress["sigma_yy"] - stress["sigma_zz"]}
     verdict = steady_state(
-        strain, sigma, precision=args.precision, strain_steady_min=args.strain_steady_min,
-        strain_max=args.strain_max, strain_window=args.strain_window,
-        strain_transient_min=args.strain_transient_min,
+        strain, stress["sigma_xy"], precision=args.precision,
+        strain_steady_min=args.strain_steady_min, strain_max=args.strain_max,
+        strain_window=args.strain_window, strain_transient_min=args.strain_transient_min,
+        companions=companions,
     )
     if at_end and not verdict.stop:
         verdict = replace(verdict, stop=True, reason="strain_max")
@@ -269,8 +282,9 @@ def run_shear(session: Session, args: argparse.Namespace,
 
     def judge() -> tuple[pd.DataFrame, SteadyState]:
         frame = read_lammps_columns(outdir / checkpoint.SAMPLES, step_column="TimeStep")
-        verdict = _rule(args, frame["strain"].to_numpy(), frame["sigma_xy"].to_numpy(),
-                        at_end=session.step >= nmax)
+        stress = {c: frame[c].to_numpy() for c in ("sigma_xx", "sigma_yy", "sigma_zz",
+                                                    "sigma_xy")}
+        verdict = _rule(args, frame["strain"].to_numpy(), stress, at_end=session.step >= nmax)
         _progress(session, args, start, frame["strain"].iloc[-1], frame["sigma_xy"].iloc[-1],
                   verdict, session.step - step0, nmax - session.step)
         return frame, verdict
@@ -331,7 +345,8 @@ def _progress(session: Session, args: argparse.Namespace, start: float, strain: 
     session.say(
         f"progress: strain {strain:.3f} of at most {args.strain_max:g}, sigma_xy {sigma:.4e},"
         f" steady from {verdict.strain_transient:.2f}, error {error}"
-        f" (target {args.precision:.1%}), wall {elapsed:.1f} s, at most {eta:.0f} s left"
+        f" (target {args.precision:.1%}), n_eff {verdict.n_eff:.1f}, wall {elapsed:.1f} s,"
+        f" at most {eta:.0f} s left"
     )
 
 
@@ -381,7 +396,9 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
             save(_rows_text(rows))
         judge_first = False
         data = np.asarray(rows)
-        verdict = _rule(args, data[:, 1], data[:, 5], at_end=k >= nmax)
+        stress = {c: data[:, QUASISTATIC_COLUMNS.index(c)]
+                  for c in ("sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy")}
+        verdict = _rule(args, data[:, 1], stress, at_end=k >= nmax)
         _progress(session, args, start, data[-1, 1], data[-1, 5], verdict, k - k0, nmax - k)
         if verdict.stop or k >= nmax:
             break
@@ -400,6 +417,59 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
     }
     _finish(session, args, f"quasistatic: done, {k} steps", frame, verdict, extra,
             units=QUASISTATIC_UNITS)
+
+
+#: Pushes along the unstable mode before a packing counts as one that cannot be made stable,
+#: and the first push (norm of the displacement over all atoms, R), doubled at each retry.
+STABILITY_PUSHES = 5
+STABILITY_PUSH = 0.1
+
+
+def _variables(args: argparse.Namespace) -> dict[str, str]:
+    """The job's LAMMPS -var values (the first of each)."""
+    return {name: values[0] for name, *values in args.var if values}
+
+
+def run_compress(session: Session, args: argparse.Namespace) -> None:
+    """The compression of in.compress, then a packing made mechanically stable: a force
+    balance is not a minimum, and every later stage takes the packing to be one."""
+    session.file(args.input)
+    variables = _variables(args)
+    for push in range(STABILITY_PUSHES + 1):
+        constants = elastic.elastic_constants(session.lmp, rattlers=args.rattler_contacts,
+                                              compute_id="stability")
+        if constants.stable:
+            break
+        if push == STABILITY_PUSHES:
+            raise JobFailed(
+                f"the packing is not mechanically stable after {push} pushes along its "
+                f"unstable mode: lowest Hessian eigenvalue {constants.lambda_min:.3e} E* R "
+                f"(tolerance {constants.eigen_tolerance:.1e})")
+        size = STABILITY_PUSH * 2**push
+        session.say(f"compress: unstable packing, lowest Hessian eigenvalue "
+                    f"{constants.lambda_min:.3e} E* R (tolerance "
+                    f"{constants.eigen_tolerance:.1e}): pushed by {size:g} R along its mode"
+                    " and relaxed again")
+        for k, axis in enumerate("xyz", start=1):
+            session(f"variable push_{axis} atom {size!r}*c_stability[{k}]")
+        session("displace_atoms all move v_push_x v_push_y v_push_z")
+        session(f"include {variables['inputs']}/relax.lmp")
+        session("uncompute stability")
+    session.say(f"compress: stable, lowest Hessian eigenvalue {constants.lambda_min:.3e} E* R")
+    if push:
+        session(f"write_data {variables['data_out']} nocoeff")
+
+
+def run_statics(session: Session, args: argparse.Namespace) -> None:
+    """The protocols of in.statics, then the elastic constants of its reference state."""
+    session.file(args.input)
+    reference = f"{_variables(args)['out']}.ref.dump"
+    session(f"read_dump {reference} 0 x y z box yes replace yes format native")
+    constants = elastic.elastic_constants(session.lmp, rattlers=args.rattler_contacts)
+    session.say(f"statics: G_iso {constants.G_iso:.6e} E*, lowest Hessian eigenvalue "
+                f"{constants.lambda_min:.3e} E* R")
+    if session.rank == 0:
+        write_json(args.elastic, elastic.to_record(constants))
 
 
 def _check_relaxed(session: Session, k: int, strain: float) -> None:
@@ -463,8 +533,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             run_shear(session, args, resumed)
         elif args.job == "quasistatic":
             run_quasistatic(session, args, resumed)
+        elif args.job == "compress":
+            run_compress(session, args)
         else:
-            session.file(args.input)
+            run_statics(session, args)
     except Exception as error:  # noqa: BLE001 - every failure becomes the one-line message
         reason = " ".join(str(error).split()) or type(error).__name__
         message = f"{args.describe} failed: {reason}"

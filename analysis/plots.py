@@ -276,18 +276,30 @@ def _span(x: np.ndarray, log: bool = True, n: int = 100) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
+#: The cross-checks of the linear-response G in fig. 2: the statics protocols, marker and
+#: legend text (grey entries: the marker says the protocol, the colour the law).
+MODULUS_PROTOCOLS = {
+    "G_stretch": ("^", "stretch protocol"),
+    "G_shear": ("x", "shear protocol"),
+}
+
+
 def plot_modulus(statics: pd.DataFrame, fits_statics: pd.DataFrame | None = None,
                  ax: Axes | None = None, laws: Sequence[str] | None = None) -> Axes:
-    """G versus phi (mean +- standard deviation over seeds), one colour per law, with the G fit
-    dashed.
+    """G versus phi (mean +- standard deviation over seeds), one colour per law (power laws by
+    exponent, then the others), with the G fit dashed: the linear-response G (filled) and,
+    beside it, the stretch and shear protocols' moduli (open, shifted in phi for legibility).
 
     The fit drawn is ``G_fixed`` (exponent n - 1/2) where it succeeded, else ``G_free``.
     """
     ax = _axes(ax)
     means = tbl.statics_mean(statics) if len(statics) else pd.DataFrame()
-    laws = list(laws) if laws is not None else (
-        _power_laws(means["law"]) if len(means) else [])
-    styles = _law_styles(laws)
+    if laws is None:
+        found = sorted({str(v) for v in means["law"]}) if len(means) else []
+        power = _power_laws(found)
+        laws = [*power, *(law for law in found if law not in power)]
+    styles = _law_styles(list(laws))
+    shift = 0.004
     for law in laws:
         data = means[means["law"] == law]
         if data.empty:
@@ -295,12 +307,20 @@ def plot_modulus(statics: pd.DataFrame, fits_statics: pd.DataFrame | None = None
         style = styles[law]
         _errorbar(ax, data["phi"], data["G"], data["G_std"], label=LAW_LABELS.get(law, law),
                   **style)
+        for k, (column, (marker, _)) in enumerate(MODULUS_PROTOCOLS.items(), start=1):
+            if column in data:
+                _errorbar(ax, data["phi"] + k * shift, data[column], data[f"{column}_std"],
+                          hollow=True, **{**style, "marker": marker})
         fit = _row(fits_statics, law=law, quantity="G_fixed")
         if fit is None:
             fit = _row(fits_statics, law=law, quantity="G_free")
         if fit is not None:
             phi = _span(data["phi"], log=False)
             _fit_line(ax, phi, _phi_curve(fit, phi), color=style["color"])
+    if laws and any(column in means for column in MODULUS_PROTOCOLS):
+        for marker, text in MODULUS_PROTOCOLS.values():
+            ax.plot([], [], linestyle="none", marker=marker, color="0.4",
+                    markerfacecolor="none", label=text)
     ax.set_yscale("log")
     ax.set_xlabel(r"$\phi$")
     ax.set_ylabel(r"$G/E^*$")
@@ -348,8 +368,8 @@ def _plot_static(statics: pd.DataFrame, fits_statics: pd.DataFrame | None, ax: A
 
 
 def fig2_modulus(statics: pd.DataFrame, fits_statics: pd.DataFrame) -> Figure:
-    """Paper Fig. 2: G versus phi for each power law, with the fits (one panel); error bars
-    one standard deviation over seeds."""
+    """Paper Fig. 2: G versus phi for every law, the linear-response G with its fits and the
+    statics protocols beside it (one panel); error bars one standard deviation over seeds."""
     fig, axes = _grid(1, 1)
     plot_modulus(statics, fits_statics, ax=axes[0, 0])
     return fig
@@ -706,8 +726,8 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
 
     The quasi-static sigma_y is the seed mean of the quasi-static runs' steady means of sigma_xy
     (``quasistatic_mean``), the value held in the ``yield_source="quasistatic"`` HB fits; its
-    interval is +- 1.96 of its standard error. A free HB yield's interval is the fit's 95%
-    confidence interval (Student's t).
+    interval is +- t_{0.975, sigma_y_dof} times its error (:func:`analysis.tables.held_interval`).
+    A free HB yield's interval is the fit's 95% confidence interval (Student's t).
 
     With ``quasistatic_mean``: the quasi-static sigma_y (filled, interval
     :func:`analysis.tables.held_interval`) and, beside it (hollow, phi - phi_c x 1.04), the
@@ -737,7 +757,8 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
         if qs is not None:
             data = qs[qs["law"] == law].sort_values("phi")
             y = data["sigma_y"].to_numpy(dtype=float)
-            lo, hi = tbl.held_interval(y, data["sigma_y_err"], data["n_seeds"])
+            dof = data["sigma_y_dof"] if "sigma_y_dof" in data.columns else np.inf
+            lo, hi = tbl.held_interval(y, data["sigma_y_err"], dof)
             drawn = _errorbar(ax, data["phi"].to_numpy(dtype=float) - phi_c, y, hi - y,
                               label=label, **styles[law])
             drawn_qs |= drawn is not None

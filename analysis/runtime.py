@@ -208,8 +208,9 @@ def modulus_of(modulus_file: str | Path, needed_for: str) -> float:
     modulus = json.loads(Path(modulus_file).read_text())["G"]
     if not modulus > 0:
         raise ValueError(
-            f"the modulus G in {modulus_file} is {modulus}: every stretch axis of every seed "
-            f"rearranged plastically, so {needed_for} cannot be set; use smaller statics.ddelta"
+            f"the modulus G in {modulus_file} is {modulus}: the linear-response modulus of the "
+            f"packings is not positive, so {needed_for} cannot be set; see the statics' "
+            "elastic.json (lambda_min, G_iso) of each seed"
         )
     return float(modulus)
 

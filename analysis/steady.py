@@ -3,45 +3,57 @@
 A run at constant shear rate gdot is sampled along the strain gamma = gdot t. After a start-up
 transient (about 1-2 strain units) the stresses fluctuate around a steady value; the steady part
 is the window gamma >= gamma_min (paper: the last 80 of 100 strain units). The samples in the
-window are correlated, so the standard error of their mean comes from block averaging.
+window are correlated, so the error of their mean needs their correlation.
 
-Block averaging (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)): the series of n samples is
-repeatedly halved by averaging neighbouring pairs. At level k (blocks of B = 2^k samples, n_k
-blocks with means b_i) the standard error estimate is
+The error (one estimator for the stop rule and the tables)
+----------------------------------------------------------
+:func:`mean_errors` sums the autocovariance of the window up to its first zero crossing
+(pymbar's cut), corrects the sum for the subtraction of the mean, and multiplies the standard
+error by a small-sample Student factor t_{0.975, dof} / 1.96 (dof = n_eff / 2 for one series,
+3 n_eff / 4 for the three stresses of a run, n_eff = n / g effectively independent samples),
+so that mean +- 1.96 sem is a 95% interval even on windows of a few effective samples. The
+stresses of one run (sigma, N1, N2) share one statistical inefficiency, from their mean
+autocorrelation. The stop rule (:func:`steady_state`), the flow table (:func:`steady_stresses`)
+and the quasi-static table (:func:`analysis.campaign.quasistatic_record`) all use it. An error
+is *reliable* when n_eff >= :data:`MIN_EFFECTIVE_SAMPLES` and the Flyvbjerg-Petersen blocking
+curve has reached its plateau at it (:func:`blocking_plateau`).
+
+Why (``bench/error_coverage.out``): the errors of DRIVER_VERSION 2 were about half the
+scatter between seeds. On the default campaign's windows (150-250 samples at g of 15-60,
+n_eff of 3-13) the plain sqrt(g var / n) with pymbar's g (cut at the first zero crossing of
+the mean-subtracted autocorrelation, which is low by about the variance of the mean at every
+lag) and the tables' blocking error at the Lee-Needs-Towler block size are both 20-50% low,
+and their own scatter (few effective samples) makes the intervals miss more often still; the
+stop rule then stopped each run at the first check where its error happened to be small. The
+coverage of the old rule's +-1.96 sem at its stop was 0.65 on stationary AR(1) series.
+
+Block averaging (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)), :func:`block_sem`: the
+series of n samples is repeatedly halved by averaging neighbouring pairs. At level k (blocks of
+B = 2^k samples, n_k blocks with means b_i) the standard error estimate is
 
     s_k = sqrt( sum_i (b_i - mean)^2 / (n_k (n_k - 1)) ),
 
 which grows with k until the blocks are longer than the correlation time and then levels off.
 The block size used is the smallest B satisfying the criterion of Lee, Needs & Towler
-(Phys. Rev. B 84, 115119 (2011)), B^3 > 2 n (s_k / s_0)^4, with (s_k/s_0)^2 the estimated
-statistical inefficiency; if no level with at least ``min_blocks`` blocks satisfies it, the
-largest such level is used and ``SteadyAverage.sem_reliable`` is False (the window is too short
-compared to the correlation time for a trustworthy error).
+(Phys. Rev. B 84, 115119 (2011)), B^3 > 2 n (s_k / s_0)^4.
 
 Stop rule
 ---------
 :func:`steady_state` decides, from the time series written so far, whether a sheared run may stop:
-it is *converged* when the standard error of the steady mean is below a requested fraction
-``precision`` of the mean, the steady window is at least ``strain_steady_min`` strain units long,
-and the two halves of the window agree (no drift, :data:`DRIFT_Z_MAX`); it *stops* when converged
-or when the run has reached ``strain_max``. The decision is a pure function of the arrays, so a
-resumed run decides exactly as an uninterrupted one.
+it is *converged* when the error of the steady mean is below a requested fraction ``precision``
+of the mean, the error is reliable (at least :data:`MIN_EFFECTIVE_SAMPLES` effective samples,
+the blocking plateau), the steady window is at least ``strain_steady_min`` strain units long,
+and the two halves of the window agree (no drift, :data:`DRIFT_Z_MAX`); it *stops* when
+converged or when the run has reached ``strain_max``, where it keeps its honest (large) error.
+The decision is a pure function of the arrays, so a resumed run decides exactly as an
+uninterrupted one.
 
-Errors there come from the statistical inefficiency g (:func:`statistical_inefficiency`, the
-integrated autocorrelation time of Chodera et al., J. Chem. Theory Comput. 3, 26 (2007), as
-``pymbar.timeseries.statistical_inefficiency`` computes it): sem = sqrt(g var / n).
-
-The start-up transient is detected (:func:`detect_transient`) by Chodera's criterion (J. Chem.
-Theory Comput. 12, 1799 (2016), ``pymbar.timeseries.detect_equilibration``): the window start t0
-maximises the number of effectively uncorrelated samples (n - t0) / g(t0). It is written here
-rather than imported because pymbar 4 prints banners at import (a timeseries caveat and a missing
-JAX notice) and pulls in numexpr, and because it evaluates g at every start (O(n^2) or worse);
-here t0 is searched on a coarse grid refined around its best points, O(n log n) for a fixed grid
-size, and at most half of the series (:data:`MAX_TRANSIENT_FRACTION`) may be transient, so a
-drifting series keeps a long window and fails the drift test instead of shrinking to its tail.
-On synthetic start-ups the result is within a few samples of pymbar 4.0.3's exhaustive scan.
-Chodera's criterion was preferred to MSER-5 because it uses the same g as the error bar, so the
-window and its error are consistent.
+The window starts at ``strain_transient_min`` (where that is 0, at the first crossing of the
+second half's mean, :func:`first_crossing`). Chodera's criterion (J. Chem. Theory Comput. 12,
+1799 (2016), ``pymbar.timeseries.detect_equilibration``: the start maximising (n - t0) /
+g(t0), :func:`detect_transient`), which the rule used before, picks the start where g happens
+to be low and so biases the error low; it is kept for comparison, as is
+:func:`statistical_inefficiency`, pymbar's g.
 """
 
 from __future__ import annotations
@@ -65,7 +77,7 @@ MIN_BLOCKS = 4
 
 @dataclass(frozen=True)
 class SteadyAverage:
-    """Average of a quantity over the steady window.
+    """Average of a quantity over the steady window, with its error (:func:`mean_error`).
 
     Attributes
     ----------
@@ -74,24 +86,27 @@ class SteadyAverage:
     std : float
         Standard deviation of the samples (ddof=1).
     sem : float
-        Standard error of the mean from block averaging.
+        The error of the mean, :attr:`MeanError.sem` (small-sample factor included).
     n_samples : int
         Samples in the window.
-    block_size : int
-        Samples per block at the block-averaging level used.
-    n_blocks : int
-        Blocks at that level.
+    g : float
+        Statistical inefficiency, in samples.
+    n_eff : float
+        Effectively independent samples n / g.
+    dof : float
+        Degrees of freedom of the error.
     sem_reliable : bool
-        Whether the block-size criterion was met (False: the window is too short compared to
-        the correlation time, and ``sem`` is a lower estimate).
+        :attr:`MeanError.reliable`: n_eff >= :data:`MIN_EFFECTIVE_SAMPLES` and the blocking
+        curve's plateau at the error.
     """
 
     mean: float
     std: float
     sem: float
     n_samples: int
-    block_size: int
-    n_blocks: int
+    g: float
+    n_eff: float
+    dof: float
     sem_reliable: bool
 
 
@@ -189,14 +204,259 @@ def block_sem(values: np.ndarray, min_blocks: int = MIN_BLOCKS) -> tuple[float, 
     return sem_k, size_k, False
 
 
+# --------------------------------------------------------------------------------------------
+# The error of a correlated mean: one estimator for the stop rule and the tables
+# --------------------------------------------------------------------------------------------
+
+#: Fewest effective samples n/g for an error to count as reliable, and for a run to stop on
+#: precision: below it the error of the error is large (its Student factor t_{0.975,
+#: n_eff - 1} / 1.96 exceeds 1.07) and the blocking curve rarely reaches its plateau.
+MIN_EFFECTIVE_SAMPLES = 20
+#: The autocovariance sum runs over at most this fraction of the window: the correction of
+#: the mean subtraction, n / (n - W), then stays below 2.
+MAX_LAG_FRACTION = 0.25
+#: Lags t <= MIN_LAG are always summed, even where the autocovariance is <= 0 (pymbar's
+#: ``mintime``).
+MIN_LAG = 3
+#: Normal 97.5% quantile: the per-run errors are scaled so that +-Z95 of them is the Student
+#: 95% interval.
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class MeanError:
+    """The mean of a correlated series and its error (:func:`mean_error`).
+
+    Attributes
+    ----------
+    mean : float
+        Mean of the samples (units of the quantity).
+    sem : float
+        The error of the mean: ``sem_raw`` times the small-sample factor
+        t_{0.975, dof} / 1.96, so that mean +- 1.96 sem is the Student 95% interval. This is the
+        error the stop rule, the tables and the fits use.
+    sem_raw : float
+        sqrt(var_mean), the standard error before the small-sample factor.
+    var : float
+        Variance of the samples, corrected for the subtraction of the mean, Gamma~(0) + var_mean.
+    g : float
+        Statistical inefficiency n var_mean / var, in samples (>= 1).
+    n_samples : int
+        Samples n.
+    n_eff : float
+        Effectively independent samples n / g.
+    dof : float
+        Degrees of freedom of the error, max(n_eff k / (k + 1), 1) for k series pooled
+        (n_eff / 2 for one).
+    max_lag : int
+        Largest lag summed into var_mean.
+    plateau : bool
+        The blocking curve agrees with the error (:func:`blocking_plateau`).
+    reliable : bool
+        n_eff >= :data:`MIN_EFFECTIVE_SAMPLES` and ``plateau``.
+    """
+
+    mean: float
+    sem: float
+    sem_raw: float
+    var: float
+    g: float
+    n_samples: int
+    n_eff: float
+    dof: float
+    max_lag: int
+    plateau: bool
+    reliable: bool
+
+
+def _autocovariance(data: np.ndarray) -> np.ndarray:
+    """Gamma~(t) = sum_{i < n-t} dx_i dx_{i+t} / (n - t), t = 0 .. n-1, by FFT (dx = x - mean)."""
+    n = data.size
+    dx = data - data.mean()
+    nfft = 1 << (2 * n - 1).bit_length()  # zero-padded to >= 2n: no circular wrap-around
+    spectrum = np.fft.rfft(dx, nfft)
+    sums = np.fft.irfft(spectrum.real**2 + spectrum.imag**2, nfft)[:n]
+    return sums / (n - np.arange(n))
+
+
+def _pooled_sum(acovs: list[np.ndarray], n: int) -> tuple[float, float, int]:
+    """(S, W, M) of the autocorrelation sum of series of n samples with autocovariances
+    ``acovs`` (each with acov[0] > 0): S = 1 + 2 sum_{t <= M} (1 - t/n) rho(t), rho the mean of
+    their normalised autocovariances, M + 1 its first lag t > MIN_LAG with rho(t) <= 0 (at most
+    MAX_LAG_FRACTION n), W = 1 + 2 sum_{t <= M} (1 - t/n)."""
+    rho = np.mean([acov / acov[0] for acov in acovs], axis=0)
+    lag_cap = min(max(int(MAX_LAG_FRACTION * n), 1), n - 1)
+    lags = np.arange(1, lag_cap + 1)
+    weights = 1.0 - lags / n
+    stop = np.flatnonzero((rho[1 : lag_cap + 1] <= 0.0) & (lags > MIN_LAG))
+    end = int(stop[0]) if stop.size else lag_cap  # lags 1 .. end are summed (pymbar's cut)
+    total_weight = 1.0 + 2.0 * float(np.sum(weights[:end]))
+    total = 1.0 + 2.0 * float(np.sum(weights[:end] * rho[1 : end + 1]))
+    return total, total_weight, end
+
+
+def _student_factor(dof: float) -> float:
+    """t_{0.975, dof} / z_{0.975}."""
+    from scipy.special import stdtrit  # imported here: the stop rule's jobs start faster
+
+    return float(stdtrit(dof, 0.975)) / Z95
+
+
+def blocking_plateau(values: np.ndarray, sem_raw: float, dof: float) -> bool:
+    """Whether the Flyvbjerg-Petersen blocking curve of ``values`` has levelled off at the
+    autocorrelation error ``sem_raw``.
+
+    True when :func:`block_sem` meets the Lee-Needs-Towler block-size criterion at a level of
+    at least :data:`MIN_BLOCKS` blocks and its blocked error s_b there agrees with
+    ``sem_raw``: |ln(s_b / sem_raw)| <= 2 sqrt(1 / (2 (n_b - 1)) + 1 / (2 dof)), twice the
+    combined relative error of the two estimates (n_b blocks, ``dof`` degrees of freedom).
+    A window too short for its correlation time never reaches the criterion; an
+    autocorrelation sum that missed a slow component disagrees with the blocks.
+    """
+    data = _as_1d("values", values)
+    sem_block, size, met = block_sem(data, min_blocks=MIN_BLOCKS)
+    n_blocks = data.size // size
+    if not met or n_blocks < MIN_BLOCKS:
+        return False
+    if sem_raw <= 0.0 or sem_block <= 0.0:
+        return sem_raw == sem_block
+    tolerance = 2.0 * np.sqrt(1.0 / (2.0 * (n_blocks - 1)) + 1.0 / (2.0 * dof))
+    return bool(abs(np.log(sem_block / sem_raw)) <= tolerance)
+
+
+def mean_errors(series: Mapping[str, np.ndarray]) -> dict[str, MeanError]:
+    """Means of k series sampled together (the stresses of one run) and their errors.
+
+    The one estimator of the project (:func:`mean_error` is its k = 1 case). With
+    Gamma~_q(t) = sum_{i < n-t} dx_i dx_{i+t} / (n - t) (dx = x - mean) the autocovariance of
+    series q and rho(t) the mean over the k series of Gamma~_q(t) / Gamma~_q(0) (the
+    components of the stress decorrelate by the same rearrangements; one g per run, from
+    k times the data),
+
+        var_mean_q = Gamma~_q(0) S / (n - W),
+        S = 1 + 2 sum_{t=1}^{M} (1 - t/n) rho(t),   W = 1 + 2 sum_{t=1}^{M} (1 - t/n),
+
+    where M + 1 is the first lag t > :data:`MIN_LAG` with rho(t) <= 0 (pymbar's cut), at most
+    :data:`MAX_LAG_FRACTION` n. Divided by n instead of n - W this is pymbar's (and the old
+    stop rule's) g var / n; but subtracting the mean lowers every Gamma~(t) by about
+    var_mean, so that sum is low by the factor 1 - W / n (W of 20-50 on windows of 150-250
+    samples), which the division by n - W removes. Then, for each series,
+
+        var_q = Gamma~_q(0) + var_mean_q,   g = n var_mean_q / var_q,   n_eff = n / g,
+        dof = max(n_eff k / (k + 1), 1),    sem_q = sqrt(var_mean_q) t_{0.975, dof} / 1.96.
+
+    dof: for one series Bartlett's n / (2M + 1) for a truncated autocovariance sum (its
+    relative variance is 2 (2M + 1) / n) with the cut M about g, n_eff / 2; averaging k
+    estimates whose errors correlate with coefficient 1/2 multiplies it by 2k / (k + 1). The
+    Student factor makes mean +- 1.96 sem a 95% interval although the error rests on a few
+    effective samples (``bench/error_coverage.out``: on stationary AR(1) windows of 200
+    samples with g = 15-60 it covers the true mean in about 92% of the series, the plain
+    estimator in about 82%; on the default campaign's pairs of seeds the rms of
+    (x1 - x2) / sqrt(sem1^2 + sem2^2) is about 1). ``reliable`` requires
+    n_eff >= :data:`MIN_EFFECTIVE_SAMPLES` and the blocking curve's plateau at the error
+    (:func:`blocking_plateau`). Constant series get a zero error and take no part in rho.
+
+    Parameters
+    ----------
+    series
+        Name -> shape (n,), n >= 2, the same n for all: the samples, equally spaced in time
+        or strain.
+
+    Returns
+    -------
+    dict
+        Name -> :class:`MeanError`, in the order of ``series``.
+
+    Raises
+    ------
+    ValueError
+        No series, fewer than 2 samples, series of different lengths, or one not
+        one-dimensional or holding NaN or inf.
+    """
+    data = {name: _as_1d(name, values) for name, values in series.items()}
+    if not data:
+        raise ValueError("series={}: need at least one series")
+    sizes = {name: x.size for name, x in data.items()}
+    if len(set(sizes.values())) != 1:
+        raise ValueError(f"shapes {sizes} do not satisfy: series of equal length")
+    n = next(iter(sizes.values()))
+    if n < 2:
+        raise ValueError(f"len(values)={n!r}: need at least 2 samples")
+    return _errors(data, plateau=True)
+
+
+def mean_error(values: np.ndarray) -> MeanError:
+    """Mean of one correlated series and its error: :func:`mean_errors` with k = 1.
+
+    Parameters
+    ----------
+    values
+        Shape (n,), n >= 2: the samples, equally spaced in time or strain.
+
+    Returns
+    -------
+    MeanError
+
+    Raises
+    ------
+    ValueError
+        Fewer than 2 samples, or ``values`` not one-dimensional or holding NaN or inf.
+    """
+    data = _as_1d("values", values)
+    if data.size < 2:
+        raise ValueError(f"len(values)={data.size!r}: need at least 2 samples")
+    return _errors({"values": data}, plateau=True)["values"]
+
+
+def _errors(data: Mapping[str, np.ndarray], plateau: bool = False) -> dict[str, MeanError]:
+    """:func:`mean_errors` of validated arrays of one length n >= 2; ``plateau`` False skips
+    the blocking check (``plateau`` and ``reliable`` are then False)."""
+    n = next(iter(data.values())).size
+    acovs = {name: _autocovariance(x) for name, x in data.items()}
+    live = [acov for acov in acovs.values() if acov[0] > 0.0]
+    out: dict[str, MeanError] = {}
+    if live:
+        total, total_weight, end = _pooled_sum(live, n)
+        # each summed lag was low by var_mean: E[raw sum] = var_mean (n - total_weight)
+        scale = max(total, 0.0) / (n - total_weight)
+        k = len(live)
+    for name, x in data.items():
+        mean = float(x.mean())
+        acov = acovs[name]
+        var_mean = float(acov[0] * scale) if acov[0] > 0.0 else 0.0
+        if var_mean <= 0.0:  # no fluctuations (or none resolved): no error
+            out[name] = MeanError(mean=mean, sem=0.0, sem_raw=0.0, var=max(float(acov[0]), 0.0),
+                                  g=1.0, n_samples=n, n_eff=float(n), dof=max(0.5 * n, 1.0),
+                                  max_lag=end if live else 0, plateau=False, reliable=False)
+            continue
+        var = float(acov[0] + var_mean)
+        g = max(n * var_mean / var, 1.0)
+        n_eff = n / g
+        dof = max(n_eff * k / (k + 1.0), 1.0)
+        sem_raw = float(np.sqrt(var_mean))
+        on_plateau = plateau and blocking_plateau(x, sem_raw, dof)
+        out[name] = MeanError(
+            mean=mean, sem=sem_raw * _student_factor(dof), sem_raw=sem_raw, var=var, g=g,
+            n_samples=n, n_eff=n_eff, dof=dof, max_lag=end, plateau=on_plateau,
+            reliable=bool(n_eff >= MIN_EFFECTIVE_SAMPLES and on_plateau),
+        )
+    return out
+
+
+def _error(data: np.ndarray, plateau: bool = False) -> MeanError:
+    """:func:`mean_error` of a validated array of n >= 2 samples."""
+    return _errors({"values": data}, plateau=plateau)["values"]
+
+
 def steady_average(
     strain: np.ndarray,
     values: np.ndarray,
     strain_min: float,
     min_samples: int = MIN_SAMPLES,
-    min_blocks: int = MIN_BLOCKS,
 ) -> SteadyAverage:
-    """Mean, spread and standard error of ``values`` over the window ``strain >= strain_min``.
+    """Mean, spread and error of ``values`` over the window ``strain >= strain_min``.
+
+    The error is :func:`mean_error`'s, the one the stop rule uses.
 
     Parameters
     ----------
@@ -208,8 +468,6 @@ def steady_average(
         Start of the steady window.
     min_samples
         Fewest samples accepted in the window.
-    min_blocks
-        Fewest blocks kept by block averaging (see :func:`block_sem`).
 
     Returns
     -------
@@ -232,15 +490,16 @@ def steady_average(
             f"(need {required}); the series ends at strain {strain_max}"
         )
     window = values[mask]
-    sem, block_size, reliable = block_sem(window, min_blocks=min_blocks)
+    error = mean_error(window)
     return SteadyAverage(
-        mean=float(window.mean()),
+        mean=error.mean,
         std=float(window.std(ddof=1)),
-        sem=sem,
+        sem=error.sem,
         n_samples=n,
-        block_size=block_size,
-        n_blocks=n // block_size,
-        sem_reliable=reliable,
+        g=error.g,
+        n_eff=error.n_eff,
+        dof=error.dof,
+        sem_reliable=error.reliable,
     )
 
 
@@ -260,7 +519,9 @@ def steady_stresses(
 
         sigma = sigma_xy,   N1 = sigma_xx - sigma_yy,   N2 = sigma_yy - sigma_zz,
 
-    each computed sample by sample and then averaged over ``strain >= strain_min``.
+    each computed sample by sample and then averaged over ``strain >= strain_min``, their
+    errors from :func:`mean_errors` of the three together (the stop rule's estimator, one g
+    for the run); each extra column's from :func:`mean_error` alone.
 
     Parameters
     ----------
@@ -277,9 +538,11 @@ def steady_stresses(
     Returns
     -------
     dict
-        ``sigma``, ``N1``, ``N2`` and each extra name, each with ``_std`` and ``_sem``
-        companions; ``n_samples``; ``strain_total`` (largest strain reached); ``sem_reliable``
-        (1.0 if every block-averaging criterion was met, else 0.0).
+        ``sigma``, ``N1``, ``N2`` and each extra name, each with ``_std``, ``_sem`` (the error
+        of the mean, its small-sample factor included) and ``_neff`` (effectively independent
+        samples) companions; ``n_samples``; ``strain_total`` (largest strain reached);
+        ``sem_reliable`` (1.0 if the errors of sigma, N1 and N2 are all reliable,
+        :attr:`MeanError.reliable`, else 0.0).
 
     Raises
     ------
@@ -293,26 +556,34 @@ def steady_stresses(
     if missing:
         raise KeyError(f"time series lacks column(s) {missing}")
     strain = frame["strain"].to_numpy(dtype=float)
-    series = {
+    stresses = {
         "sigma": frame["sigma_xy"].to_numpy(dtype=float),
         "N1": (frame["sigma_xx"] - frame["sigma_yy"]).to_numpy(dtype=float),
         "N2": (frame["sigma_yy"] - frame["sigma_zz"]).to_numpy(dtype=float),
     }
+    strain, _ = _series(strain, stresses["sigma"])
+    mask = steady_window(strain, strain_min)
+    n = int(mask.sum())
+    required = max(int(min_samples), 2)
+    if n < required:
+        raise ValueError(
+            f"steady window strain >= {float(strain_min)} holds {n} samples "
+            f"(need {required}); the series ends at strain {float(strain.max())}"
+        )
+    windows = {name: _as_1d(name, x)[mask] for name, x in stresses.items()}
+    errors = _errors(windows, plateau=True)
     for name, column in extra.items():
-        series[name] = frame[column].to_numpy(dtype=float)
+        windows[name] = _as_1d(name, frame[column].to_numpy(dtype=float))[mask]
+        errors[name] = _error(windows[name], plateau=True)
     out: dict[str, float] = {}
-    reliable = True
-    n_samples = 0
-    for name, values in series.items():
-        avg = steady_average(strain, values, strain_min, min_samples=min_samples)
-        out[name] = avg.mean
-        out[f"{name}_std"] = avg.std
-        out[f"{name}_sem"] = avg.sem
-        reliable = reliable and avg.sem_reliable
-        n_samples = avg.n_samples
-    out["n_samples"] = float(n_samples)
+    for name, error in errors.items():
+        out[name] = error.mean
+        out[f"{name}_std"] = float(windows[name].std(ddof=1))
+        out[f"{name}_sem"] = error.sem
+        out[f"{name}_neff"] = error.n_eff
+    out["n_samples"] = float(n)
     out["strain_total"] = float(strain.max())
-    out["sem_reliable"] = 1.0 if reliable else 0.0
+    out["sem_reliable"] = 1.0 if all(errors[q].reliable for q in stresses) else 0.0
     return out
 
 
@@ -320,8 +591,6 @@ def steady_stresses(
 # Stop rule: statistical inefficiency, start-up transient, convergence of a running series
 # --------------------------------------------------------------------------------------------
 
-#: Lags t <= MIN_LAG are always summed into g, even where C(t) <= 0 (pymbar's ``mintime``).
-MIN_LAG = 3
 #: Candidate window starts on the coarse grid of :func:`detect_transient` (and again on its
 #: refinement).
 N_CANDIDATES = 64
@@ -421,7 +690,10 @@ def detect_transient(
     as many again between the neighbours of each of the :data:`N_REFINED` best (every integer
     when they are closer); ties go to the earliest t. Cost: at most (1 + N_REFINED)
     ``n_candidates`` evaluations of g, O(n log n) each.
-    The result depends on the array only (deterministic).
+    The result depends on the array only (deterministic). DRIVER_VERSION 2's stop rule
+    started its window here; it no longer does (maximising n / g selects the starts where g
+    is low by chance, :func:`steady_state`), and ``bench/error_coverage.py`` measures the
+    effect.
 
     Parameters
     ----------
@@ -480,18 +752,23 @@ class SteadyState:
     mean : float
         Mean of the window (units of the quantity; NaN if too short).
     sem : float
-        Standard error of the mean, sqrt(g var / n_samples), var with ddof=1 and g the
-        statistical inefficiency of the window (NaN if too short).
+        The error of the mean, :func:`mean_error`'s ``sem`` (small-sample factor included;
+        NaN if too short).
     correlation_strain : float
         g times the sample spacing, in strain: the strain between effectively independent
         samples (about twice the decay strain for an exponential correlation; NaN if too short).
     n_samples : int
         Samples in the window.
+    n_eff : float
+        Effectively independent samples of the window, n_samples / g (NaN if too short).
+    reliable : bool
+        :attr:`MeanError.reliable` of the window: n_eff >= :data:`MIN_EFFECTIVE_SAMPLES` and
+        the blocking plateau.
     drift_z : float
         (mean of the second half - mean of the first half) / sqrt(sem_1^2 + sem_2^2), each
-        half's sem from its own g (NaN if too short).
+        half's error from :func:`mean_error` (NaN if too short).
     converged : bool
-        sem <= precision |mean|, strain_steady >= strain_steady_min and
+        sem <= precision |mean|, ``reliable``, strain_steady >= strain_steady_min and
         |drift_z| <= :data:`DRIFT_Z_MAX`.
     stop : bool
         Converged, or the series has reached ``strain_max``.
@@ -506,21 +783,28 @@ class SteadyState:
     sem: float
     correlation_strain: float
     n_samples: int
+    n_eff: float
+    reliable: bool
     drift_z: float
     converged: bool
     stop: bool
     reason: str
 
 
-def _sem(data: np.ndarray) -> float:
-    return float(np.sqrt(_inefficiency(data) * data.var(ddof=1) / data.size))
+def _window_error(window: dict[str, np.ndarray], plateau: bool = False) -> MeanError:
+    """The error of the first series of ``window``, pooled with the others."""
+    first = next(iter(window))
+    return _errors(window, plateau=plateau)[first]
 
 
-def _drift_z(window: np.ndarray) -> float:
-    half = window.size // 2
-    first, second = window[:half], window[half:]
-    diff = float(second.mean() - first.mean())
-    scale = float(np.hypot(_sem(first), _sem(second)))
+def _drift_z(window: dict[str, np.ndarray]) -> float:
+    """(mean of the second half - mean of the first) / sqrt(sem_1^2 + sem_2^2) of the first
+    series of ``window``, each half's error pooled with the other series."""
+    half = next(iter(window.values())).size // 2
+    a = _window_error({name: x[:half] for name, x in window.items()})
+    b = _window_error({name: x[half:] for name, x in window.items()})
+    diff = b.mean - a.mean
+    scale = float(np.hypot(a.sem, b.sem))
     if scale == 0.0:
         return 0.0 if diff == 0.0 else float(np.copysign(np.inf, diff))
     return diff / scale
@@ -540,9 +824,8 @@ def first_crossing(values: np.ndarray, max_fraction: float = MAX_TRANSIENT_FRACT
 
     A start-up never ends before it: the elastic loading of a quasi-static run from a relaxed
     packing (sigma_xy from about 0 up to sigma_y over a strain of a few sigma_y / G) or the
-    relaxation of a chained run from the higher stress of the previous rate. Noise makes the
-    statistical-inefficiency rule of :func:`detect_transient` miss a start-up that is short
-    against the series, so :func:`steady_state` starts its window at the later of the two.
+    relaxation of a chained run from the higher stress of the previous rate, so
+    :func:`steady_state` starts its window here where no ``strain_transient_min`` is set.
     Capped at ``max_fraction`` of the series, as the transient is.
     """
     data = _as_1d("values", values)
@@ -567,25 +850,35 @@ def steady_state(
     strain_max: float,
     strain_window: float | None = None,
     strain_transient_min: float = 0.0,
+    companions: Mapping[str, np.ndarray] | None = None,
 ) -> SteadyState:
     """Steady mean of a running sheared series, its error, and whether the run may stop.
 
-    The steady window is ``values[t0:]`` with t0 the later of :func:`detect_transient` and
-    :func:`first_crossing` (``strain_window`` None), or the last ``strain_window`` strain
-    units, ``strain >= strain[-1] - strain_window`` (to a relative 1e-9). On the window of n
-    samples with spacing dgamma,
+    The steady window (``strain_window`` None) starts at ``strain_transient_min``, or, where
+    that is 0, where the series first reaches the mean of its second half
+    (:func:`first_crossing`); with ``strain_window`` it is the last ``strain_window`` strain
+    units, ``strain >= strain[-1] - strain_window`` (to a relative 1e-9), never before
+    ``strain_transient_min``. The start is not chosen from the data beyond that: a start
+    that maximises n / g (Chodera's criterion, :func:`detect_transient`, this rule's until
+    DRIVER_VERSION 2) or that moves on while the window's head differs from the rest picks
+    the windows whose error is low by chance, and on the default campaign cut an overshoot
+    in one seed and not in the other (``bench/error_coverage.out``). On the window of n
+    samples with spacing dgamma, :func:`mean_errors` of ``values`` pooled with
+    ``companions`` (the other stresses of the run, sampled alike) gives
 
-        mean = sum x_i / n,   sem = sqrt(g var / n),   correlation_strain = g dgamma,
+        mean,   sem,   n_eff = n / g,   reliable,   correlation_strain = g dgamma,
 
-    with g = :func:`statistical_inefficiency` of the window, and the drift test compares the
-    halves, drift_z = (mean_2 - mean_1) / sqrt(sem_1^2 + sem_2^2). The run is converged when
+    and the drift test compares the halves, drift_z = (mean_2 - mean_1) / sqrt(sem_1^2 +
+    sem_2^2). The run is converged when
 
-        sem <= precision |mean|,  strain_steady >= strain_steady_min,  |drift_z| <= DRIFT_Z_MAX,
+        sem <= precision |mean|,  reliable (n_eff >= MIN_EFFECTIVE_SAMPLES and the blocking
+        plateau),  strain_steady >= strain_steady_min,  |drift_z| <= DRIFT_Z_MAX,
 
     and stops when converged (reason ``"precision"``) or when strain[-1] >=
     strain_max (1 - 1e-9) (reason ``"strain_max"``); otherwise it goes on (``"running"``).
-    A series or window of fewer than :data:`MIN_STOP_SAMPLES` samples is not analysed (NaN
-    statistics, not converged). The result depends on the arrays only, so a resumed run
+    A run that reaches strain_max unconverged keeps its honest error (large where n_eff is
+    small). A series or window of fewer than :data:`MIN_STOP_SAMPLES` samples is not analysed
+    (NaN statistics, not converged). The result depends on the arrays only, so a resumed run
     decides as an uninterrupted one.
 
     Parameters
@@ -595,18 +888,21 @@ def steady_state(
     values
         Shape (n,): the quantity, e.g. sigma_xy (in E*).
     precision
-        Requested relative standard error of the mean, > 0 (e.g. 0.01).
+        Requested relative error of the mean, > 0 (e.g. 0.05).
     strain_steady_min
         Shortest accepted steady window, in strain, >= 0 and <= ``strain_max``.
     strain_max
         Strain at which the run stops anyway, > 0.
     strain_window
-        None: detect the transient. A number > 0: the window is the last ``strain_window``
-        strain units (the fixed "last N strain units" choice).
+        None: the window from the end of the transient. A number > 0: the last
+        ``strain_window`` strain units (the fixed "last N strain units" choice).
     strain_transient_min
-        The window never starts before this strain (>= 0): a start-up whose stress creeps up
-        over a few strain units under large fluctuations (quasi-static runs from a relaxed
-        packing) escapes both detections.
+        The window never starts before this strain (>= 0): the start-up transient lasts at
+        least this long.
+    companions
+        Name -> shape (n,): series sampled with ``values`` whose autocorrelation is pooled
+        with its own (:func:`mean_errors`; the analysis/jobs.py runs pass N1 and N2 with
+        sigma_xy, as the tables average them); None: ``values`` alone.
 
     Returns
     -------
@@ -635,6 +931,9 @@ def steady_state(
             f"strain_steady_min={strain_steady_min!r} must not exceed strain_max={strain_max!r}"
         )
     strain, values = _series(strain, values)
+    others: dict[str, np.ndarray] = {}
+    for name, series in (companions or {}).items():
+        others[str(name)] = _series(strain, series)[1]
     steps = np.diff(strain)
     if np.any(steps <= 0.0):
         bad = int(np.flatnonzero(steps <= 0.0)[0])
@@ -644,13 +943,12 @@ def steady_state(
         )
     n = strain.size
     at_max = n > 0 and strain[-1] >= strain_max * (1.0 - STRAIN_MAX_RTOL)
-    if strain_window is None:
-        start = (max(detect_transient(values), first_crossing(values))
-                 if n >= MIN_STOP_SAMPLES else 0)
-    else:
+    start = int(np.searchsorted(strain, strain_transient_min * (1 - STRAIN_MAX_RTOL)))
+    if strain_window is not None:
         cut = strain[-1] - strain_window - STRAIN_MAX_RTOL * strain_window if n else 0.0
-        start = int(np.searchsorted(strain, cut, side="left"))
-    start = max(start, int(np.searchsorted(strain, strain_transient_min * (1 - STRAIN_MAX_RTOL))))
+        start = max(int(np.searchsorted(strain, cut, side="left")), start)
+    elif strain_transient_min == 0.0 and n >= MIN_STOP_SAMPLES:
+        start = first_crossing(values)  # no minimum set: at least the rise or the relaxation
     window = values[start:]
     n_window = window.size
     if n < MIN_STOP_SAMPLES or n_window < MIN_STOP_SAMPLES:
@@ -662,18 +960,21 @@ def steady_state(
             sem=nan,
             correlation_strain=nan,
             n_samples=int(n_window),
+            n_eff=nan,
+            reliable=False,
             drift_z=nan,
             converged=False,
             stop=bool(at_max),
             reason="strain_max" if at_max else "running",
         )
-    g = _inefficiency(window)
-    mean = float(window.mean())
-    sem = float(np.sqrt(g * window.var(ddof=1) / n_window))
+    pooled = {"values": window} | {name: x[start:] for name, x in others.items()
+                                   if name != "values"}
+    error = _window_error(pooled, plateau=True)
     strain_steady = float(strain[-1] - strain[start])
-    drift_z = _drift_z(window)
+    drift_z = _drift_z(pooled)
     converged = bool(
-        sem <= precision * abs(mean)
+        error.sem <= precision * abs(error.mean)
+        and error.reliable
         and strain_steady >= strain_steady_min
         and abs(drift_z) <= DRIFT_Z_MAX
     )
@@ -686,10 +987,12 @@ def steady_state(
     return SteadyState(
         strain_transient=float(strain[start]),
         strain_steady=strain_steady,
-        mean=mean,
-        sem=sem,
-        correlation_strain=g * strain_steady / (n_window - 1),
+        mean=error.mean,
+        sem=error.sem,
+        correlation_strain=error.g * strain_steady / (n_window - 1),
         n_samples=int(n_window),
+        n_eff=error.n_eff,
+        reliable=error.reliable,
         drift_z=drift_z,
         converged=converged,
         stop=bool(converged or at_max),

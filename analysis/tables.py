@@ -14,28 +14,32 @@ eta_s = 1; stresses and moduli in E*, rates in E*/eta_s.
 
 Statistical choices (documented here once):
 
-- Seed means (:func:`flow_mean`): mean and standard deviation (ddof=1) over seeds; the error of
-  the mean used to weight the fits is ``<q>_err = <q>_std / sqrt(n_seeds)``, or, for a single
-  seed (or seeds that agree exactly), the block-averaging standard error of the run(s)
-  ``sqrt(mean(<q>_sem^2) / n_seeds)``.
-- Quasi-static (zero-rate) means (:func:`quasistatic_mean`), for q in sigma_y, N1_y, N2_y
-  over the n seeds of a (law, phi), with s the standard deviation of the seeds' values
-  (ddof=1) and e_i each run's own standard error of its steady mean::
+- Seed means (:func:`flow_mean`, :func:`quasistatic_mean`, one helper
+  :func:`seed_mean_error`): for q over the n seeds of a point, with s the standard deviation
+  of the seeds' values (ddof=1) and e_i each run's own error of its steady mean (``_sem`` of
+  flow.csv, ``_err`` of quasistatic.csv: :func:`analysis.steady.mean_error`, its
+  small-sample Student factor included)::
 
       <q>_err = sqrt(max(s^2, mean(e_i^2)) / n)
 
   s^2 / n is the usual estimate of the variance of the mean (s^2 already contains the runs'
   own noise, so adding mean(e_i^2) as well would count it twice), but the variance of each
   seed's value is at least e_i^2, so mean(e_i^2) / n is a lower bound that protects against
-  a few seeds agreeing by chance. One seed: e_1. The 95% interval of a quasi-static value
-  (the ``yield_lo``, ``yield_hi`` of a fit whose yield is held at it) is
-  <q> +- 1.96 <q>_err (normal quantile: <q>_err is never below the runs' own errors, each
-  from hundreds of effectively independent steps; :func:`held_interval`).
+  seeds agreeing by chance. One seed: e_1. Degrees of freedom (``<q>_dof``): n - 1 where the
+  scatter sets the error (s^2 > mean(e_i^2): an estimate from n numbers, Student's t_{0.975,
+  1} = 12.7 for two seeds), infinite where the runs' errors set it (each already carries its
+  own Student factor for its effective samples, so a Welch-Satterthwaite dof over them would
+  count the small-sample correction twice: the normal quantile). The 95% interval of a seed
+  mean, e.g. the ``yield_lo``, ``yield_hi`` of a fit whose yield is held at a quasi-static
+  value, is <q> +- t_{0.975, <q>_dof} <q>_err (:func:`held_interval`).
 - Statics fits (:func:`fits_statics`) use every (phi, seed) point, so that the scatter between
   packings sets the intervals. G spans decades over phi, so G is fitted with relative weights
   (sigma proportional to G, covariance scaled by the residuals); Z and eps unweighted.
 - Flow fits (:func:`fits_hb`, :func:`fits_master`) use the seed means weighted by ``_err`` as
-  absolute standard deviations; runs flagged ``ordered`` are left out, and so are rates with
+  absolute standard deviations, their intervals widened by the Birge ratio sqrt(chi2_red)
+  where it exceeds 1 (:mod:`analysis.fits`); the master fits add a collapse scatter to every
+  point's error instead, fitted so that chi2_red = 1 (``scatter``); runs flagged ``ordered``
+  are left out, and so are rates with
   rate_G = eta_s gdot / G above ``rate_G_max`` where one is given (at high rates the stress
   saturates, the far-field drag acting on the non-affine motion only).
 - Yield values (``yield_source``): every curve gets a Herschel-Bulkley fit with its yield free
@@ -103,6 +107,7 @@ QUASISTATIC_COLUMNS: tuple[str, ...] = (
 QUASISTATIC_MEAN_COLUMNS: tuple[str, ...] = (
     "law", "phi", "N", "n_seeds", "sigma_y", "sigma_y_err", "sigma_y_std", "N1_y", "N1_y_err",
     "N1_y_std", "N2_y", "N2_y_err", "N2_y_std", "dgamma", "strain_steady", "n_events",
+    "sigma_y_dof", "N1_y_dof", "N2_y_dof",
 )
 #: Quasi-static columns held as the yield value of each fitted flow quantity, and the sign.
 QUASISTATIC_YIELD: Mapping[str, tuple[str, float]] = MappingProxyType(
@@ -202,19 +207,54 @@ def zero_rate_limit_applies(nearfield: str, mu: float) -> bool:
     return nearfield == "mu" and float(mu) == 0.0
 
 
-def held_interval(value: Any, err: Any, n_seeds: Any) -> tuple[np.ndarray, np.ndarray]:
-    """95% interval value +- 1.96 err of a quasi-static seed mean.
+def held_interval(value: Any, err: Any, dof: Any) -> tuple[np.ndarray, np.ndarray]:
+    """95% interval value +- t_{0.975, dof} err of a seed mean.
 
-    ``err`` (:func:`quasistatic_mean`) is never below the runs' own standard errors, each from
-    hundreds of effectively independent steps, so the normal quantile is used: Student's t
-    with n_seeds - 1 degrees of freedom (12.7 for two seeds) would treat it as an estimate
-    from n_seeds numbers alone. Arrays broadcast; NaN where ``err`` or ``n_seeds`` is missing.
+    ``dof`` from :func:`seed_mean_error` (n_seeds - 1 where the seeds' scatter sets ``err``,
+    infinite, the normal quantile, where the runs' own errors, their Student factors included,
+    do). Arrays broadcast; NaN where ``err`` or ``dof`` is missing.
     """
     value = np.asarray(value, dtype=float)
     err = np.asarray(err, dtype=float)
-    n = np.asarray(n_seeds, dtype=float)
-    q = np.where(np.isfinite(n) & (n >= 1), stats.norm.ppf(0.975), np.nan)
+    dof = np.asarray(dof, dtype=float)
+    q = stats.t.ppf(0.975, np.where(dof > 0, dof, np.nan))  # dof = inf: the normal quantile
     return value - q * err, value + q * err
+
+
+def seed_mean_error(values: np.ndarray, errors: np.ndarray) -> tuple[float, float, float, float]:
+    """(mean, std, err, dof) of one quantity over seeds (module docstring).
+
+    Parameters
+    ----------
+    values
+        Shape (n,): each seed's value; NaN values are left out.
+    errors
+        Shape (n,): each run's own error of its value (Student factor included); NaN errors
+        are left out of mean(e_i^2).
+
+    Returns
+    -------
+    mean, std, err, dof : float
+        The mean; the standard deviation (ddof=1, NaN for one seed); err =
+        sqrt(max(s^2, mean(e_i^2)) / n) (e_1 for one seed); dof = n - 1 where s^2 sets err,
+        inf where the runs' errors do (NaN when nothing is known).
+    """
+    values = np.asarray(values, dtype=float)
+    errors = np.asarray(errors, dtype=float)
+    finite = np.isfinite(values)
+    values, errors = values[finite], errors[finite]
+    n = values.size
+    if n == 0:
+        return np.nan, np.nan, np.nan, np.nan
+    std = float(values.std(ddof=1)) if n > 1 else np.nan
+    known = errors[np.isfinite(errors)]
+    own = float(np.mean(known**2)) if known.size else np.nan
+    if n == 1:
+        return float(values[0]), std, float(np.sqrt(own)), np.inf if known.size else np.nan
+    between = std**2
+    if np.isfinite(own) and own >= between:
+        return float(values.mean()), std, float(np.sqrt(own / n)), np.inf
+    return float(values.mean()), std, float(np.sqrt(between / n)), float(n - 1)
 
 
 # --------------------------------------------------------------------------------------------
@@ -233,7 +273,9 @@ def statics_mean(statics: pd.DataFrame) -> pd.DataFrame:
     """
     require_columns(statics, ("law", "phi", "G", "G_shear", "Z", "Z_no_rattlers", "eps_mean"),
                     "statics")
-    columns = ["G", "G_shear", "Z", "Z_no_rattlers", "eps_mean"]
+    # the protocols' moduli beside the linear-response G where the table has them
+    columns = ["G", *(c for c in ("G_stretch", "G_lr_stretch", "G_lr_shear") if c in statics),
+               "G_shear", "Z", "Z_no_rattlers", "eps_mean"]
     rows = []
     for (law, phi), group in statics.groupby(["law", "phi"], sort=True):
         row: dict[str, Any] = {"law": law, "phi": phi, "n_seeds": len(group)}
@@ -254,8 +296,10 @@ def flow_mean(flow: pd.DataFrame) -> pd.DataFrame:
     pandas.DataFrame
         law, nearfield, mu, phi, rate_Estar, rate_G (mean), sigma, N1, N2 (means),
         sigma_std, N1_std, N2_std (ddof=1, NaN for one seed), sigma_err, N1_err, N2_err (error
-        of the mean, see the module docstring), n_seeds, n_ordered, ordered (any seed ordered),
-        strain_total (the smallest over seeds).
+        of the mean, sqrt(max(s^2, mean(sem_i^2)) / n), see the module docstring), n_seeds,
+        n_ordered, ordered (any seed ordered), strain_total (the smallest over seeds),
+        sigma_dof, N1_dof, N2_dof (degrees of freedom of the errors: n - 1 where the scatter
+        sets them, inf where the runs' errors do; :func:`seed_mean_error`).
     """
     require_columns(flow, FLOW_COLUMNS, "flow")
     keys = ["law", "nearfield", "mu", "phi", "rate_Estar"]
@@ -265,15 +309,9 @@ def flow_mean(flow: pd.DataFrame) -> pd.DataFrame:
         n = len(group)
         row["rate_G"] = float(group["rate_G"].mean())
         for q in ("sigma", "N1", "N2"):
-            values = group[q].to_numpy(dtype=float)
-            sems = group[f"{q}_sem"].to_numpy(dtype=float)
-            row[q] = float(values.mean())
-            std = float(values.std(ddof=1)) if n > 1 else np.nan
-            row[f"{q}_std"] = std
-            if n > 1 and std > 0:
-                row[f"{q}_err"] = std / np.sqrt(n)
-            else:
-                row[f"{q}_err"] = float(np.sqrt(np.mean(sems**2) / n))
+            mean, std, err, dof = seed_mean_error(group[q].to_numpy(dtype=float),
+                                                  group[f"{q}_sem"].to_numpy(dtype=float))
+            row |= {q: mean, f"{q}_std": std, f"{q}_err": err, f"{q}_dof": dof}
         ordered = group["ordered"].astype(bool)
         row["n_seeds"] = n
         row["n_ordered"] = int(ordered.sum())
@@ -282,28 +320,8 @@ def flow_mean(flow: pd.DataFrame) -> pd.DataFrame:
         rows.append(row)
     columns = keys + ["rate_G", "sigma", "N1", "N2", "sigma_std", "N1_std", "N2_std",
                       "sigma_err", "N1_err", "N2_err", "n_seeds", "n_ordered", "ordered",
-                      "strain_total"]
+                      "strain_total", "sigma_dof", "N1_dof", "N2_dof"]
     return pd.DataFrame(rows, columns=columns)
-
-
-def _seed_mean_error(values: np.ndarray, errors: np.ndarray) -> tuple[float, float, float]:
-    """(mean, std, err) of one quasi-static quantity over seeds (module docstring).
-
-    NaN values are left out; NaN run errors are left out of mean(e_i^2).
-    """
-    finite = np.isfinite(values)
-    values, errors = values[finite], errors[finite]
-    n = values.size
-    if n == 0:
-        return np.nan, np.nan, np.nan
-    std = float(values.std(ddof=1)) if n > 1 else np.nan
-    known = errors[np.isfinite(errors)]
-    own = float(np.mean(known**2)) if known.size else np.nan
-    if n == 1:
-        return float(values[0]), std, float(np.sqrt(own))
-    between = std**2
-    variance = between if not np.isfinite(own) else max(between, own)
-    return float(values.mean()), std, float(np.sqrt(variance / n))
 
 
 def quasistatic_mean(qs: pd.DataFrame) -> pd.DataFrame:
@@ -320,10 +338,11 @@ def quasistatic_mean(qs: pd.DataFrame) -> pd.DataFrame:
     -------
     pandas.DataFrame
         :data:`QUASISTATIC_MEAN_COLUMNS`: law, phi, N, n_seeds (seeds with a finite sigma_y),
-        for q in sigma_y, N1_y, N2_y: the mean, ``q_err`` (standard error of the mean,
-        sqrt(max(s^2, mean(e_i^2)) / n), module docstring) and ``q_std`` (ddof=1, NaN for one
-        seed); dgamma (the largest strain step of the seeds), strain_steady (mean length of
-        the steady windows), n_events (stress drops, summed over seeds). Stresses in E*.
+        for q in sigma_y, N1_y, N2_y: the mean, ``q_err`` (error of the mean,
+        sqrt(max(s^2, mean(e_i^2)) / n), module docstring), ``q_std`` (ddof=1, NaN for one
+        seed) and ``q_dof`` (its degrees of freedom, :func:`seed_mean_error`); dgamma (the
+        largest strain step of the seeds), strain_steady (mean length of the steady windows),
+        n_events (stress drops, summed over seeds). Stresses in E*.
 
     Raises
     ------
@@ -345,9 +364,9 @@ def quasistatic_mean(qs: pd.DataFrame) -> pd.DataFrame:
                                "n_seeds": int(np.isfinite(group["sigma_y"].to_numpy(
                                    dtype=float)).sum())}
         for q in ("sigma_y", "N1_y", "N2_y"):
-            mean, std, err = _seed_mean_error(group[q].to_numpy(dtype=float),
-                                              group[f"{q}_err"].to_numpy(dtype=float))
-            row |= {q: mean, f"{q}_err": err, f"{q}_std": std}
+            mean, std, err, dof = seed_mean_error(group[q].to_numpy(dtype=float),
+                                                  group[f"{q}_err"].to_numpy(dtype=float))
+            row |= {q: mean, f"{q}_err": err, f"{q}_std": std, f"{q}_dof": dof}
         row["dgamma"] = float(group["dgamma"].max())
         row["strain_steady"] = float(group["strain_steady"].mean())
         row["n_events"] = int(np.nansum(group["n_events"].to_numpy(dtype=float)))
@@ -507,9 +526,14 @@ def _n_rate_cut(group: pd.DataFrame, rate_G_max: float | None) -> int:
     return int(np.sum(group["rate_G"].to_numpy(dtype=float) > rate_G_max))
 
 
+def _all_positive(err: np.ndarray) -> bool:
+    """Whether every error is finite and positive (the fit is weighted)."""
+    return bool(np.all(np.isfinite(err) & (err > 0)))
+
+
 def _weighted_fit(fit: Any, x: np.ndarray, y: np.ndarray, err: np.ndarray,
                   **kwargs: Any) -> FitResult:
-    sigma = err if np.all(np.isfinite(err) & (err > 0)) else None
+    sigma = err if _all_positive(err) else None
     return fit(x, y, sigma, **kwargs)
 
 
@@ -526,11 +550,11 @@ def _held_fit(x: np.ndarray, y: np.ndarray, err: np.ndarray, held: pd.Series | N
     """Record of the Herschel-Bulkley fit of one curve with its yield held at the
     quasi-static value ``held`` (a quasistatic_mean row, None if there is none)."""
     column, sign = QUASISTATIC_YIELD[quantity]
-    value = err_y = n_seeds = np.nan
+    value = err_y = dof_y = np.nan
     if held is not None:
         value = sign * float(held[column])
         err_y = float(held[f"{column}_err"])
-        n_seeds = float(held["n_seeds"])
+        dof_y = float(held.get(f"{column}_dof", np.inf))
     result = None
     reason = ""
     try:
@@ -545,7 +569,7 @@ def _held_fit(x: np.ndarray, y: np.ndarray, err: np.ndarray, held: pd.Series | N
     except FitError as error:
         reason = str(error)
     record = _fit_record(result, _PARAMS_FLOW, reason, stderr=True)
-    lo, hi = held_interval(value, err_y, n_seeds)
+    lo, hi = held_interval(value, err_y, dof_y)
     record |= {"yield": value, "yield_lo": float(lo), "yield_hi": float(hi),
                "yield_stderr": err_y}
     return record
@@ -560,7 +584,8 @@ def fits_hb(
     """Herschel-Bulkley fits q = yield + k (eta_s gdot / E*)^m of each flow curve.
 
     Per (law, nearfield, mu, phi) and quantity q in sigma, N1, -N2, fitted to the seed means
-    over rate_Estar, weighted by ``<q>_err`` (unweighted if any is missing), leaving out rates
+    over rate_Estar, weighted by ``<q>_err`` (unweighted if any is missing; the intervals
+    widened by the Birge ratio sqrt(chi2_red) where it exceeds 1), leaving out rates
     where a seed ordered and rates with rate_G = eta_s gdot / G above ``rate_G_max``:
 
     - ``yield_source="free"``: yield, k and m free (every curve);
@@ -640,6 +665,9 @@ def fits_hb(
 
 #: Reduced-rate scalings of the master curves.
 SCALINGS: tuple[str, ...] = ("G", "gamma_y")
+#: Form of the master fits' collapse scatter (:func:`analysis.fits.fit_master_curve`): a
+#: fraction of the curve, as the normalisations by sigma_y and G scatter it.
+MASTER_SCATTER = "relative"
 
 
 def _free_yields(fits_hb: pd.DataFrame | None) -> pd.DataFrame:
@@ -752,13 +780,16 @@ def master_data(
 
 
 def _reduced_quasistatic_yield(lookup: dict[tuple, pd.Series], law: str, phis: np.ndarray,
-                               quantity: str) -> tuple[float, float] | None:
+                               quantity: str) -> tuple[float, float, float] | None:
     """Mean over ``phis`` of the quasi-static yield of ``quantity`` (N1 or -N2) in units of
-    the quasi-static sigma_y, and its standard error; None unless every phi has one.
+    the quasi-static sigma_y, its standard error and the error's degrees of freedom; None
+    unless every phi has one.
 
     Inverse-variance weighted, each value's error from those of both yields; the standard
     error of the mean is scaled up by the Birge ratio sqrt(chi2 / (n - 1)) where the values
-    scatter beyond their errors (they may vary with phi).
+    scatter beyond their errors (they may vary with phi), and then has n - 1 degrees of
+    freedom (the scatter of n values sets it); otherwise the errors set it (inf: their own
+    small-sample factors are included).
     """
     column, sign = QUASISTATIC_YIELD[quantity]
     values, errors = [], []
@@ -779,10 +810,13 @@ def _reduced_quasistatic_yield(lookup: dict[tuple, pd.Series], law: str, phis: n
     weights = errors_arr**-2
     mean = float(np.sum(weights * values_arr) / np.sum(weights))
     stderr = float(np.sum(weights) ** -0.5)
+    dof = np.inf
     if values_arr.size > 1:
         chi2_red = float(np.sum(weights * (values_arr - mean) ** 2)) / (values_arr.size - 1)
-        stderr *= max(1.0, chi2_red**0.5)
-    return mean, stderr
+        if chi2_red > 1.0:
+            stderr *= chi2_red**0.5
+            dof = float(values_arr.size - 1)
+    return mean, stderr, dof
 
 
 def _combined_source(sources: np.ndarray) -> str:
@@ -798,6 +832,7 @@ def fits_master(
     quasistatic_mean: pd.DataFrame | None = None,
     rate_G_max: float | None = None,
     min_points: int = MIN_POINTS,
+    scatter: str | None = MASTER_SCATTER,
 ) -> pd.DataFrame:
     """Master-curve fits over all phi of a (law, nearfield, mu), per scaling and quantity.
 
@@ -811,7 +846,12 @@ def fits_master(
     yield_lo, yield_hi: left free, the offset went to its bound 0 in about half of these fits
     of the default campaign, whose normal stresses at the lowest rates are within a few
     errors of zero. Otherwise (free or mixed normalisations, no quasi-static yield at some
-    phi) it is free. Points are weighted by y_err; ordered ones and those with
+    phi) it is free. Points are weighted by sqrt(y_err^2 + (s f)^2), f the fitted curve, with
+    the relative collapse scatter s fitted so that chi2_red = 1 (0 where y_err alone gives
+    chi2_red <= 1;
+    :func:`analysis.fits.fit_master_curve`): the curves of different phi scatter about one
+    another far beyond their errors, and weighted by y_err alone the fit follows the few
+    most precise points; ordered ones and those with
     rate_G = eta_s gdot / G above ``rate_G_max`` are left out.
 
     Parameters
@@ -824,6 +864,10 @@ def fits_master(
         Largest eta_s gdot / G fitted; None keeps every rate.
     min_points
         Fewest usable points of a fit.
+    scatter
+        Form of the collapse scatter (:data:`analysis.fits.SCATTER_FORMS`, default
+        :data:`MASTER_SCATTER`), or None for weights by y_err alone (intervals then widened
+        by the Birge ratio).
 
     Returns
     -------
@@ -831,7 +875,9 @@ def fits_master(
         law, nearfield, mu, scaling, quantity, yield_source (``"quasistatic"``, ``"free"``,
         or ``"mixed"`` when the curves of one fit used different ones), yield, yield_lo,
         yield_hi (NaN interval for sigma's 1), k, k_lo, k_hi, m, m_lo, m_hi, n_points, n_phi,
-        n_rate_cut, rate_G_max (NaN: none), chi2_red, weighted, reason.
+        n_rate_cut, rate_G_max (NaN: none), chi2_red (with the scatter term: 1 where s > 0),
+        weighted, reason, scatter (s, a fraction of the curve), chi2_red_errors (the fitted
+        curve's reduced chi-square with y_err alone).
     """
     _check_rate_G_max(rate_G_max, flow_mean, "flow_mean")
     rows = []
@@ -852,22 +898,26 @@ def fits_master(
             used = keep & ~fast
             x, y, err = x[used], y[used], err[used]
             offset, offset_err = (1.0, None) if quantity == "sigma" else (None, None)
+            offset_dof = np.inf
             if quantity != "sigma" and set(group["yield_source"]) == {"quasistatic"}:
                 held = _reduced_quasistatic_yield(
                     lookup, key[0], np.unique(group["phi"].to_numpy()[used]), quantity)
                 if held is not None:
-                    offset, offset_err = held
+                    offset, offset_err, offset_dof = held
             result = None
             reason = ""
             try:
                 _require_points(x, y, min_points)
                 result = _weighted_fit(fit_master_curve, x, y, err, offset=offset,
-                                       offset_err=offset_err)
+                                       offset_err=offset_err,
+                                       scatter=scatter if _all_positive(err) else None)
             except FitError as error:
                 reason = str(error)
             record = _fit_record(result, ("offset", "k", "m"), reason)
-            if offset_err is not None:  # the held value's 95% interval (normal quantile)
-                low, high = held_interval(offset, offset_err, 1)
+            record["scatter"] = result.scatter if result is not None else np.nan
+            record["chi2_red_errors"] = result.chi2_red_errors if result is not None else np.nan
+            if offset_err is not None:  # the held value's 95% interval
+                low, high = held_interval(offset, offset_err, offset_dof)
                 record |= {"offset": offset, "offset_lo": float(low), "offset_hi": float(high)}
             for suffix in ("", "_lo", "_hi"):
                 record[f"yield{suffix}"] = record.pop(f"offset{suffix}")
@@ -884,5 +934,5 @@ def fits_master(
     for name in _PARAMS_FLOW:
         columns += [name, f"{name}_lo", f"{name}_hi"]
     columns += ["n_points", "n_phi", "n_rate_cut", "rate_G_max", "chi2_red", "weighted",
-                "reason"]
+                "reason", "scatter", "chi2_red_errors"]
     return pd.DataFrame(rows, columns=columns)

@@ -34,9 +34,9 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   finitecutflag = 1;
   // stiffness sums (1 value) and Lanczos vectors (3 values) of ghosts, for the
   // time-step bound; the force loop itself needs no communication of its own
-  // and the diagonal blocks of the implicit step (6 values)
+  // and the diagonal blocks of the implicit step (6 values) and of compute spg/elastic (12)
   comm_forward = 3;
-  comm_reverse = 6;
+  comm_reverse = 12;
   comm_mode = 0;
 
   law = SPG::HERTZ;
@@ -54,6 +54,11 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   nmax_kblock = 0;
   kc = nullptr;
   nkc = maxkc = 0;
+  ec = nullptr;
+  nec = maxec = 0;
+  ec_remote = 0;
+  eblock = nullptr;
+  nmax_eblock = 0;
   kc_remote = 0;
   store_contacts = 0;
   kc_step = -1;
@@ -75,6 +80,8 @@ PairSPG::~PairSPG()
   memory->destroy(lz_w);
   memory->destroy(kblock);
   memory->sfree(kc);
+  memory->destroy(eblock);
+  memory->sfree(ec);
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
@@ -466,6 +473,6 @@ void PairSPG::write_data_all(FILE *fp)
 double PairSPG::memory_usage()
 {
   return Pair::memory_usage() +
-      (double) (nmax_stiff + 6 * nmax_lz + 6 * nmax_kblock) * sizeof(double) +
-      (double) maxkc * sizeof(NormalContact);
+      (double) (nmax_stiff + 6 * nmax_lz + 6 * nmax_kblock + 12 * nmax_eblock) * sizeof(double) +
+      (double) maxkc * sizeof(NormalContact) + (double) maxec * sizeof(ElasticContact);
 }

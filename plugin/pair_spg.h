@@ -70,6 +70,33 @@ class PairSPG : public Pair {
   // current positions (the stored contacts are left as they are)
   double mean_normal_stiffness();
 
+  // The full elastic Hessian H of the pair energy, for compute spg/elastic: the elastic law
+  // with its tangential pre-stress term (the near-field drag is not part of it). Per contact
+  // the block B = (df/dh) n n^T - (f/r) (I - n n^T) = a del del^T - kt I, with a = (df/dh +
+  // f/r) / r^2 and kt = f/r; H_ii = sum_j B_ij, H_ij = -B_ij. store_elastic_contacts() stores
+  // the contacts of the current positions (the neighbor list and the ghosts must be current:
+  // call it during a run, or right after one), apart from the contacts of K above.
+  struct ElasticContact {
+    int i, j;          // as NormalContact: ~j where only i takes the contribution
+    double del[3];     // x_i - x_j
+    double a, kt;      // B u = a del (del . u) - kt u
+  };
+  void store_elastic_contacts();
+  int elastic_contact_count() const { return nec; }
+  const ElasticContact *elastic_contacts() const { return ec; }
+  // of owned atom i (xx yy zz yz xz xy): the diagonal block H_ii, and the positive definite
+  // sum_j |B_ij| = sum_j (df/dh) n n^T + (f/r) (I - n n^T) (preconditioners)
+  const double *elastic_block(int i) const { return eblock + 12 * i; }
+  const double *elastic_abs_block(int i) const { return eblock + 12 * i + 6; }
+  // w = H v on the owned atoms (3 values each), with the contacts last stored
+  void elastic_hessian_times(const double *v, double *w);
+  // w_i = sum_j B_ij D del_ij: the force response -df/dD to the homogeneous deformation x ->
+  // (I + D) x at fixed fractional coordinates (D a 3x3 matrix, row-major)
+  void elastic_affine_times(const double *dmat, double *w);
+  // w_i = number of contacts of owned atom i with atoms j of flag_j != 0 (flag: 3 values per
+  // owned atom, the first one used; w: 3 values per atom, the count in the first)
+  void elastic_contact_counts(const double *flag, double *w);
+
  protected:
   int law;            // SPG::Law
   double nexp;        // exponent of the power law
@@ -82,7 +109,7 @@ class PairSPG : public Pair {
   int nmax_stiff;
   double *lz_v, *lz_w;    // Lanczos vectors (owned + ghost, 3 per atom)
   int nmax_lz;
-  int comm_mode;          // what the pack/unpack functions move: COMM_STIFF, COMM_VEC, COMM_BLOCK
+  int comm_mode;          // what pack/unpack move: COMM_STIFF, COMM_VEC, COMM_BLOCK, COMM_EBLOCK
   // contacts of K: atoms i, j, del = x_i - x_j and k = (df/dh) / r^2, so that K_ij =
   // -(df/dh) n n^T = -k del del^T. A ghost j whose owner is local is replaced by its owner;
   // j is stored as ~j where only i takes the contribution (newton off, j a ghost: its
@@ -100,6 +127,11 @@ class PairSPG : public Pair {
   bigint ghost_target_build;        // neighbor-list build they belong to
   double *kblock;    // diagonal blocks of K (owned + ghost, 6 per atom)
   int nmax_kblock;
+  ElasticContact *ec;    // nec contacts of H, room for maxec
+  int nec, maxec;
+  int ec_remote;         // 1 if a contact of H on any processor has a ghost of another one
+  double *eblock;        // H_ii and sum_j |B_ij| (owned + ghost, 12 per atom)
+  int nmax_eblock;
 
   template <int LAW, int NEAR, int EVFLAG, int STORE = 0> void eval();
   void begin_contacts();
@@ -133,7 +165,10 @@ class PairSPG : public Pair {
   template <int LAW> void stiffness_sum_law(bool);
   template <int LAW> void hessian_times(const double *, double *);
   template <class U> void each_normal_block(U &&, double *);
-  const double *with_ghost_values(const double *);
+  template <int LAW> void store_elastic_law();
+  template <class U> void each_elastic_block(U &&, double *);
+  void update_ghost_targets();
+  const double *with_ghost_values(const double *, int);
   void grow_vectors();
   void hessian_apply(const double *, double *);
   void allocate();

@@ -4,9 +4,10 @@
    pair_style spg: the stiffness of the contacts, which bounds the stable
    time step of fix spg/overdamped (its f_ID and the checks of in.shear):
    the Gershgorin bound, the product with the elastic Hessian and the
-   Lanczos estimate of its largest eigenvalue; and the normal stiffness K
-   that its linearly implicit step solves with. With the communication of
-   ghost values they need (the force loop itself needs none).
+   Lanczos estimate of its largest eigenvalue; the normal stiffness K
+   that its linearly implicit step solves with; and the full elastic Hessian
+   H with the affine force response of compute spg/elastic. With the
+   communication of ghost values they need (the force loop itself needs none).
 ------------------------------------------------------------------------- */
 
 #include "pair_spg.h"
@@ -30,8 +31,9 @@
 using namespace LAMMPS_NS;
 
 // what pack/unpack_*_comm() move: stiffness sums (reverse, 1 value), Lanczos or
-// implicit-step vectors lz_v / lz_w (3 values), diagonal blocks of K (reverse, 6 values)
-enum { COMM_STIFF = 0, COMM_VEC = 1, COMM_BLOCK = 2 };
+// implicit-step vectors lz_v / lz_w (3 values), diagonal blocks of K (reverse, 6 values),
+// diagonal and absolute blocks of H (reverse, 12 values)
+enum { COMM_STIFF = 0, COMM_VEC = 1, COMM_BLOCK = 2, COMM_EBLOCK = 3 };
 
 /* ----------------------------------------------------------------------
    Gershgorin bound of the elastic Hessian: each contact block has norm
@@ -203,6 +205,13 @@ void PairSPG::begin_contacts()
         memory->srealloc(kc, (bigint) maxkc * sizeof(NormalContact), "pair:kc"));
   }
   nkc = 0;
+  update_ghost_targets();
+}
+
+/* per ghost: its owner if that is a local atom, else itself */
+
+void PairSPG::update_ghost_targets()
+{
   // ghosts change only when the lists are rebuilt (atom->map is valid then)
   if (ghost_target_build != neighbor->lastcall) {
     const int nlocal = atom->nlocal;
@@ -268,10 +277,10 @@ template <class U> void PairSPG::each_normal_block(U &&relative, double *w)
   for (int i = 0; i < 3 * nlocal; i++) w[i] = lz_w[i];
 }
 
-const double *PairSPG::with_ghost_values(const double *v)
+const double *PairSPG::with_ghost_values(const double *v, int remote)
 {
   // ghosts of other processors get their owners' values (the others are mapped to them)
-  if (!kc_remote) return v;
+  if (!remote) return v;
   for (int i = 0; i < 3 * atom->nlocal; i++) lz_v[i] = v[i];
   comm_mode = COMM_VEC;
   comm->forward_comm(this, 3);
@@ -280,7 +289,7 @@ const double *PairSPG::with_ghost_values(const double *v)
 
 void PairSPG::normal_stiffness_times(const double *v, double *w)
 {
-  const double *vv = with_ghost_values(v);
+  const double *vv = with_ghost_values(v, kc_remote);
   each_normal_block(
       [vv](int i, int j, const double *, double *u) {
         for (int k = 0; k < 3; k++) u[k] = vv[3 * i + k] - vv[3 * j + k];
@@ -290,7 +299,7 @@ void PairSPG::normal_stiffness_times(const double *v, double *w)
 
 void PairSPG::normal_stiffness_affine(const double *v, double a, const double *dmat, double *w)
 {
-  const double *vv = with_ghost_values(v);
+  const double *vv = with_ghost_values(v, kc_remote);
   each_normal_block(
       [vv, a, dmat](int i, int j, const double *del, double *u) {
         for (int k = 0; k < 3; k++)
@@ -298,6 +307,166 @@ void PairSPG::normal_stiffness_affine(const double *v, double a, const double *d
               dmat[3 * k + 1] * del[1] + dmat[3 * k + 2] * del[2];
       },
       w);
+}
+
+/* ----------------------------------------------------------------------
+   the contacts of the full elastic Hessian H at the current positions: per
+   contact del, a = (df/dh + f/r) / r^2 and kt = f/r (B = a del del^T - kt I),
+   per atom the block H_ii = sum_j B_ij and the positive definite sum_j |B_ij|,
+   |B| = (df/dh) n n^T + (f/r) (I - n n^T) = (a - 2 kt / r^2) del del^T + kt I
+------------------------------------------------------------------------- */
+
+void PairSPG::store_elastic_contacts()
+{
+  if (!list)
+    error->all(FLERR, "Pair spg: the elastic Hessian was requested before the neighbor list exists");
+  if (!atom->map_style)
+    error->all(FLERR, "Pair spg: the elastic Hessian needs an atom map (atom_modify map array or hash)");
+  const int nall = atom->nlocal + atom->nghost;
+  if (nall > nmax_eblock) {
+    memory->destroy(eblock);
+    nmax_eblock = atom->nmax;
+    memory->create(eblock, 12 * nmax_eblock, "pair:eblock");
+  }
+  for (int i = 0; i < 12 * nall; i++) eblock[i] = 0.0;
+  bigint npairs = 0;
+  for (int ii = 0; ii < list->inum; ii++) npairs += list->numneigh[list->ilist[ii]];
+  if (npairs > maxec) {
+    if (npairs > MAXSMALLINT)
+      error->one(FLERR, "Pair spg: too many neighbor pairs for the elastic Hessian's contacts");
+    maxec = static_cast<int>(npairs);
+    ec = static_cast<ElasticContact *>(
+        memory->srealloc(ec, (bigint) maxec * sizeof(ElasticContact), "pair:ec"));
+  }
+  update_ghost_targets();
+  SPG::with_law(law, [&](auto L) { store_elastic_law<decltype(L)::value>(); });
+  comm_mode = COMM_EBLOCK;
+  if (force->newton_pair && ec_remote) comm->reverse_comm(this, 12);
+  grow_vectors();
+}
+
+template <int LAW> void PairSPG::store_elastic_law()
+{
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_pair;
+  const double pref = 4.0 / 3.0 * estar;
+  int remote = 0;
+  nec = 0;
+  each_contact([&](int i, int j, const double *del, const SPG::Contact &c) {
+    const double kn = pref * c.rc * SPG::dphi<LAW>(c.eps, nexp);
+    const double kt = pref * c.rc * c.rc * SPG::phi<LAW>(c.eps, nexp) / c.r;
+    const double rsq = c.r * c.r;
+    int target = j;
+    if (j >= nlocal) {
+      target = ghost_target[j - nlocal];
+      if (target >= nlocal) remote = 1;
+    }
+    const bool to_j = newton || j < nlocal;
+    const double a = (kn + kt) / rsq, b = (kn - kt) / rsq;
+    const double dd[6] = {del[0] * del[0], del[1] * del[1], del[2] * del[2],
+                          del[1] * del[2], del[0] * del[2], del[0] * del[1]};
+    double blk[12];
+    for (int m = 0; m < 6; m++) {
+      const double diag = m < 3 ? kt : 0.0;
+      blk[m] = a * dd[m] - diag;
+      blk[6 + m] = b * dd[m] + diag;
+    }
+    for (int m = 0; m < 12; m++) eblock[12 * i + m] += blk[m];
+    if (to_j)
+      for (int m = 0; m < 12; m++) eblock[12 * target + m] += blk[m];
+    ElasticContact &e = ec[nec++];
+    e.i = i;
+    e.j = to_j ? target : ~target;
+    e.del[0] = del[0];
+    e.del[1] = del[1];
+    e.del[2] = del[2];
+    e.a = a;
+    e.kt = kt;
+  });
+  MPI_Allreduce(&remote, &ec_remote, 1, MPI_INT, MPI_MAX, world);
+}
+
+/* ----------------------------------------------------------------------
+   w_i += B u_ij, w_j -= B u_ij for every contact of H, u_ij given by
+   relative(i, j, del, u); ghosts' contributions summed into their owners
+------------------------------------------------------------------------- */
+
+template <class U> void PairSPG::each_elastic_block(U &&relative, double *w)
+{
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  double *const out = ec_remote ? lz_w : w;
+  const int nw = ec_remote ? nall : nlocal;
+  for (int i = 0; i < 3 * nw; i++) out[i] = 0.0;
+  // the contacts of each atom i are stored together: its sum stays in registers
+  int icur = nec > 0 ? ec[0].i : 0;
+  double wi[3] = {0.0, 0.0, 0.0};
+  for (int n = 0; n < nec; n++) {
+    const ElasticContact &c = ec[n];
+    const int i = c.i;
+    if (i != icur) {
+      for (int k = 0; k < 3; k++) out[3 * icur + k] += wi[k];
+      wi[0] = wi[1] = wi[2] = 0.0;
+      icur = i;
+    }
+    const bool to_j = c.j >= 0;
+    const int j = to_j ? c.j : ~c.j;
+    const double *d = c.del;
+    double u[3];
+    relative(i, j, d, u);
+    const double s = c.a * (d[0] * u[0] + d[1] * u[1] + d[2] * u[2]);
+    const double bu[3] = {s * d[0] - c.kt * u[0], s * d[1] - c.kt * u[1], s * d[2] - c.kt * u[2]};
+    for (int k = 0; k < 3; k++) wi[k] += bu[k];
+    if (to_j)
+      for (int k = 0; k < 3; k++) out[3 * j + k] -= bu[k];
+  }
+  if (nec > 0)
+    for (int k = 0; k < 3; k++) out[3 * icur + k] += wi[k];
+  if (!ec_remote) return;
+  comm_mode = COMM_VEC;
+  if (force->newton_pair) comm->reverse_comm(this, 3);
+  for (int i = 0; i < 3 * nlocal; i++) w[i] = lz_w[i];
+}
+
+void PairSPG::elastic_hessian_times(const double *v, double *w)
+{
+  const double *vv = with_ghost_values(v, ec_remote);
+  each_elastic_block(
+      [vv](int i, int j, const double *, double *u) {
+        for (int k = 0; k < 3; k++) u[k] = vv[3 * i + k] - vv[3 * j + k];
+      },
+      w);
+}
+
+void PairSPG::elastic_affine_times(const double *dmat, double *w)
+{
+  each_elastic_block(
+      [dmat](int, int, const double *del, double *u) {
+        for (int k = 0; k < 3; k++)
+          u[k] = dmat[3 * k + 0] * del[0] + dmat[3 * k + 1] * del[1] + dmat[3 * k + 2] * del[2];
+      },
+      w);
+}
+
+void PairSPG::elastic_contact_counts(const double *flag, double *w)
+{
+  const double *ff = with_ghost_values(flag, ec_remote);
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  double *const out = ec_remote ? lz_w : w;
+  const int nw = ec_remote ? nall : nlocal;
+  for (int i = 0; i < 3 * nw; i++) out[i] = 0.0;
+  for (int n = 0; n < nec; n++) {
+    const ElasticContact &c = ec[n];
+    const bool to_j = c.j >= 0;
+    const int j = to_j ? c.j : ~c.j;
+    if (ff[3 * j] != 0.0) out[3 * c.i] += 1.0;
+    if (to_j && ff[3 * c.i] != 0.0) out[3 * j] += 1.0;
+  }
+  if (!ec_remote) return;
+  comm_mode = COMM_VEC;
+  if (force->newton_pair) comm->reverse_comm(this, 3);
+  for (int i = 0; i < 3 * nlocal; i++) w[i] = lz_w[i];
 }
 
 /* ----------------------------------------------------------------------
@@ -454,6 +623,10 @@ int PairSPG::pack_reverse_comm(int n, int first, double *buf)
     for (int i = 0; i < 6 * n; i++) buf[i] = kblock[6 * first + i];
     return 6 * n;
   }
+  if (comm_mode == COMM_EBLOCK) {
+    for (int i = 0; i < 12 * n; i++) buf[i] = eblock[12 * first + i];
+    return 12 * n;
+  }
   int m = 0;
   for (int i = first; i < first + n; i++) {
     buf[m++] = lz_w[3 * i + 0];
@@ -472,6 +645,11 @@ void PairSPG::unpack_reverse_comm(int n, int *list, double *buf)
   if (comm_mode == COMM_BLOCK) {
     for (int i = 0; i < n; i++)
       for (int k = 0; k < 6; k++) kblock[6 * list[i] + k] += buf[6 * i + k];
+    return;
+  }
+  if (comm_mode == COMM_EBLOCK) {
+    for (int i = 0; i < n; i++)
+      for (int k = 0; k < 12; k++) eblock[12 * list[i] + k] += buf[12 * i + k];
     return;
   }
   int m = 0;

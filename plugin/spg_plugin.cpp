@@ -1,11 +1,12 @@
 /* ----------------------------------------------------------------------
    SPG plugin for LAMMPS. GPL-2.0-or-later.
 
-   Registers pair_style spg and fix spg/overdamped.
+   Registers pair_style spg, fix spg/overdamped and compute spg/elastic.
 ------------------------------------------------------------------------- */
 
 #include "lammpsplugin.h"
 
+#include "compute_spg_elastic.h"
 #include "fix_spg_overdamped.h"
 #include "pair_spg.h"
 
@@ -19,6 +20,11 @@ static Pair *spg_pair_creator(LAMMPS *lmp)
 static Fix *spg_overdamped_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixSPGOverdamped(lmp, argc, argv);
+}
+
+static Compute *spg_elastic_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new ComputeSPGElastic(lmp, argc, argv);
 }
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -40,5 +46,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "spg/overdamped";
   plugin.info = "overdamped forward-Euler integrator with far-field Stokes drag";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &spg_overdamped_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "compute";
+  plugin.name = "spg/elastic";
+  plugin.info = "affine and relaxed elastic constants, lowest Hessian eigenvalue of pair spg";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &spg_elastic_creator;
   (*register_plugin)(&plugin, lmp);
 }

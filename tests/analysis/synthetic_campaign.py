@@ -47,6 +47,7 @@ def make_statics() -> pd.DataFrame:
                 rows.append({
                     "law": law, "phi": phi, "seed": seed, "N": 1000, "G": G,
                     "G_shear": G * (1 + 0.02 * rng.normal()),
+                    "G_stretch": 1.02 * G,  # no draw: the stream of the others stays
                     "Z": 5.5 + Z0 * (phi - PHI_C) ** 0.5,
                     "Z_no_rattlers": 6.0 + Z0 * (phi - PHI_C) ** 0.5 + 0.01 * rng.normal(),
                     "eps_mean": EPS0 * (phi - PHI_C) + 0.001 * rng.normal(),

@@ -270,3 +270,71 @@ def test_below_critical_error_carries_values():
     with pytest.raises(FitError, match=re.escape("volume fractions [0.7, 0.8] are not above "
                                                  "phi_c = 0.85")):
         fit_overlap([0.7, 0.8, 0.9], [0.1, 0.15, 0.2], phi_c=0.85)
+
+
+# ------------------------------------------------------------------------------------------
+# Errors that the points' scatter does not support
+
+
+def test_birge_ratio_widens_the_intervals(rng):
+    """Points scattering 3x beyond their stated errors: the intervals are those of the same fit
+    with the errors scaled by sqrt(chi2_red) (where chi2_red = 1 exactly), the Birge ratio;
+    points scattering less than their errors do not narrow them."""
+    rate = np.logspace(-6, -1, 8)
+    y_true = 0.02 + 0.5 * rate**0.45
+    sd = 0.01 * y_true
+    y = y_true + rng.normal(0.0, 3.0 * sd)
+    loose = fit_herschel_bulkley(rate, y, sd)
+    assert loose.chi2_red > 2.0 and loose.birge == pytest.approx(np.sqrt(loose.chi2_red))
+    scaled = fit_herschel_bulkley(rate, y, sd * loose.birge)
+    assert scaled.chi2_red == pytest.approx(1.0) and scaled.birge == pytest.approx(1.0)
+    np.testing.assert_allclose(loose.params, scaled.params, rtol=1e-6)
+    np.testing.assert_allclose(loose.ci95, scaled.ci95, rtol=1e-5)
+    y_tight = y_true + rng.normal(0.0, 0.2 * sd)
+    tight = fit_herschel_bulkley(rate, y_tight, sd)
+    assert tight.chi2_red < 1.0 and tight.birge == 1.0
+    narrowed = fit_herschel_bulkley(rate, y_tight, sd * np.sqrt(tight.chi2_red))
+    assert np.all(np.diff(tight.ci95, axis=1) > np.diff(narrowed.ci95, axis=1))
+
+
+@pytest.mark.parametrize("form", ["absolute", "relative"])
+def test_master_curve_scatter_recovers_a_known_scatter(form):
+    """Curves that collapse only to within a scatter (0.2 absolute, or 10% of the curve; 20x
+    and 10x the points' errors at the lowest rates): over 60 synthetic data sets the fitted s
+    averages the truth within 10%, chi2_red is 1, and the intervals of m hold the truth at
+    least 90% of the time; without the scatter term chi2_red is in the hundreds (its
+    intervals then rest on the Birge ratio)."""
+    rng = np.random.default_rng(6)
+    x = np.logspace(-5, -2, 24)
+    y_true = 1.0 + 40.0 * x**0.5
+    sd = 0.01 * y_true
+    truth = 0.2 if form == "absolute" else 0.1
+    extra = truth * (np.ones_like(y_true) if form == "absolute" else y_true)
+    scatters, hits, hits_plain = [], 0, 0
+    for _ in range(60):
+        y = y_true + rng.normal(0.0, np.hypot(sd, extra))
+        fit = fit_master_curve(x, y, sd, offset=1.0, scatter=form)
+        assert fit.chi2_red == pytest.approx(1.0, rel=1e-6)
+        assert fit.chi2_red_errors > 20.0 and fit.birge == pytest.approx(1.0)
+        scatters.append(fit.scatter)
+        low, high = fit.interval("m")
+        hits += low <= 0.5 <= high
+        plain = fit_master_curve(x, y, sd, offset=1.0)
+        assert plain.scatter == 0.0 and plain.chi2_red > 20.0
+        low, high = plain.interval("m")
+        hits_plain += low <= 0.5 <= high
+    assert np.mean(scatters) == pytest.approx(truth, rel=0.1)
+    assert hits / 60 >= 0.9
+    assert hits_plain / 60 >= 0.8  # the Birge ratio widens the fit without the term too
+    # no scatter beyond the errors: none is added
+    exact = fit_master_curve(x, y_true + 0.5 * rng.normal(0.0, sd), sd, offset=1.0,
+                             scatter=form)
+    assert exact.scatter == 0.0 and exact.chi2_red < 1.0
+
+
+def test_master_curve_scatter_arguments():
+    x = np.logspace(-5, -2, 6)
+    with pytest.raises(ValueError, match=r"^scatter='relative': needs sigma$"):
+        fit_master_curve(x, 1.0 + x, None, scatter="relative")
+    with pytest.raises(ValueError, match=r"^scatter='both': one of \('absolute', 'relative'\)"):
+        fit_master_curve(x, 1.0 + x, 0.1 + x, scatter="both")

@@ -70,9 +70,16 @@ def render(fig: Figure) -> None:
 
 
 def test_fig2_modulus(campaign):
+    """Every law (the piecewise one too), each with the linear-response G and the two
+    protocols beside it, and a fit line per law that has one."""
     fig = plots.fig2_modulus(campaign.statics, campaign.fits_statics)
     (ax,) = fig.axes
-    assert len(ax.containers) == 3 and fits(ax) == 3  # the three power laws
+    laws = set(campaign.statics["law"])
+    assert len(laws) == 4
+    assert len(ax.containers) == 3 * len(laws)  # G, G_stretch, G_shear
+    assert fits(ax) >= 3  # the three power laws at least
+    labels = {text.get_text() for text in ax.get_legend().get_texts()}
+    assert {"stretch protocol", "shear protocol", "piecewise"} <= labels
     assert ax.get_yscale() == "log"
     render(fig)
 

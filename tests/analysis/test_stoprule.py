@@ -7,11 +7,11 @@ import re
 import numpy as np
 import pytest
 from scipy.signal import lfilter
-from scipy.stats import trim_mean
 
 from analysis import steady
 from analysis.steady import (
     DRIFT_Z_MAX,
+    MIN_EFFECTIVE_SAMPLES,
     MIN_STOP_SAMPLES,
     SteadyState,
     detect_transient,
@@ -115,26 +115,26 @@ SEEDS = range(32)
 
 @pytest.mark.parametrize(("amplitude", "decay", "tau", "sd"), START_UPS)
 def test_start_up_transient_error_and_correlation(amplitude, decay, tau, sd):
-    """Over 32 seeds: transient end, sem and correlation strain within 20% of the exact ones.
+    """Over 32 seeds: the window leaves out all but a negligible tail of the transient, and
+    sem and correlation strain are within 20% of the exact ones.
 
-    The known end of the transient is where the exponential falls to half the noise,
-    amplitude exp(-s/decay) = sd/2. Chodera's criterion has a heavy tail towards late starts
-    (about one seed in ten, where g of a later window is low by chance), so the transient end
-    is averaged by a 20%-trimmed mean; sem and correlation strain by the mean of the ratios.
+    What is left of the transient after the window's start t0 shifts the mean by
+    amplitude decay exp(-t0 / decay) / strain_steady, which stays below half the exact error
+    for every seed; the mean lies within 3 errors of the truth for every seed.
     """
     n = 2500  # 50 strain units
-    known_end = decay * np.log(amplitude / (0.5 * sd))
-    ends, sem_ratio, corr_ratio = [], [], []
+    sem_ratio, corr_ratio = [], []
     for seed in SEEDS:
         strain, values, rho = start_up(seed, n, amplitude, decay, tau, sd)
         res = steady_state(strain, values, precision=1e-3, strain_steady_min=1.0, strain_max=100.0)
         exact_sem = sd * np.sqrt(g_exact(rho) / res.n_samples)
-        ends.append(res.strain_transient)
+        left = amplitude * decay * np.exp(-res.strain_transient / decay) / res.strain_steady
+        assert left < 0.5 * exact_sem
+        assert abs(res.mean - 1.0) < 3.0 * res.sem
         sem_ratio.append(res.sem / exact_sem)
         corr_ratio.append(res.correlation_strain / (g_exact(rho) * DGAMMA))
         assert res.n_samples == n - round(res.strain_transient / DGAMMA)
         assert res.strain_steady == pytest.approx(strain[-1] - res.strain_transient)
-    assert trim_mean(ends, 0.2) == pytest.approx(known_end, rel=0.2)
     assert np.mean(sem_ratio) == pytest.approx(1.0, abs=0.2)
     assert np.mean(corr_ratio) == pytest.approx(1.0, abs=0.2)
 
@@ -175,18 +175,70 @@ def test_unsettled_series_run_to_strain_max(kind, seed):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_slow_drift_is_caught_by_the_halves(seed):
-    """A 1% trend over the window under 0.1% noise: precision is met, the drift test refuses.
-
-    (A trend that dominates the noise inflates g of each half too, which caps drift_z near 4;
-    such series already fail the precision test, as in the test above.)
-    """
+def test_slow_drift_never_converges(seed):
+    """A 1% trend over the window under 1% white noise: the window moves on (its head stays
+    off the rest), and the trend shows as a long correlation (few effective samples, no
+    reliable error) or as a drift between the halves: the run goes on to strain_max."""
     strain = DGAMMA * np.arange(5001)
     values = 1.0 + 3e-4 * strain + np.random.default_rng(seed).normal(0.0, 0.01, strain.size)
     result = steady_state(strain, values, **RULE)
-    assert result.sem <= RULE["precision"] * abs(result.mean)
-    assert result.drift_z > 2 * DRIFT_Z_MAX
+    assert abs(result.drift_z) > DRIFT_Z_MAX or not result.reliable
+    assert result.n_eff < 20 or abs(result.drift_z) > DRIFT_Z_MAX
     assert (result.reason, result.converged, result.stop) == ("strain_max", False, True)
+
+
+def test_precision_waits_for_effective_samples():
+    """A strongly correlated series (g = 60 samples) with noise far below the precision: its
+    error meets the precision from the first check, but the run stops on precision only once
+    the window holds MIN_EFFECTIVE_SAMPLES effective samples (about 20 x 60 samples, 24
+    strain units here), and a run capped at 5 strain units stops at strain_max."""
+    rho = 59.0 / 61.0
+    strain = DGAMMA * np.arange(5001)
+    values = 1.0 + ar1(np.random.default_rng(4), strain.size, rho, 0.002)
+    capped = {"precision": 0.05, "strain_steady_min": 2.0, "strain_max": 5.0,
+              "strain_transient_min": 1.0}
+    result, k = first_stop(strain[:251], values[:251], every=25, **capped)
+    assert result.sem <= capped["precision"] * abs(result.mean)
+    assert result.n_eff < MIN_EFFECTIVE_SAMPLES
+    assert (result.reason, result.reliable, k) == ("strain_max", False, 251)
+    result, k = first_stop(strain, values, every=25, **{**capped, "strain_max": 100.0})
+    assert (result.reason, result.reliable) == ("precision", True)
+    assert result.n_eff >= MIN_EFFECTIVE_SAMPLES
+    assert strain[k - 1] > 15.0
+
+
+def test_window_start_is_not_chosen_from_the_data():
+    """With strain_transient_min set, the window starts there whatever the series does (a
+    start chosen where the error happens to be low biases it low, and cut an overshoot in one
+    seed and not the other on the default campaign)."""
+    strain = DGAMMA * np.arange(251)
+    bump = 0.2 * np.exp(-(((strain - 1.2) / 0.5) ** 2))
+    for seed in range(3):
+        values = 1.0 + bump + ar1(np.random.default_rng(seed), strain.size, 0.8, 0.03)
+        result = steady_state(strain, values, precision=0.05, strain_steady_min=2.0,
+                              strain_max=5.0, strain_transient_min=1.0)
+        assert result.strain_transient == pytest.approx(1.0)
+
+
+def test_companions_share_the_statistical_inefficiency():
+    """The stop rule's error of sigma_xy pooled with N1 and N2 is mean_errors' on the window,
+    and differs from sigma_xy's alone."""
+    strain = DGAMMA * np.arange(400)
+    rng = np.random.default_rng(9)
+    sigma = 1.0 + ar1(rng, strain.size, 0.9, 0.05)
+    others = {"N1": 0.5 + ar1(rng, strain.size, 0.97, 0.05),
+              "N2": -0.2 + ar1(rng, strain.size, 0.95, 0.05)}
+    rule = {"precision": 0.05, "strain_steady_min": 2.0, "strain_max": 10.0,
+            "strain_transient_min": 1.0}
+    pooled = steady_state(strain, sigma, companions=others, **rule)
+    alone = steady_state(strain, sigma, **rule)
+    start = round(1.0 / DGAMMA)
+    errors = steady.mean_errors({"sigma": sigma[start:]} | {k: v[start:] for k, v in
+                                                            others.items()})
+    assert pooled.sem == pytest.approx(errors["sigma"].sem, rel=1e-12)
+    assert pooled.n_eff == pytest.approx(errors["N1"].n_eff, rel=1e-12)  # one g for the run
+    assert alone.sem == pytest.approx(steady.mean_error(sigma[start:]).sem, rel=1e-12)
+    assert pooled.sem != pytest.approx(alone.sem, rel=1e-3)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 from synthetic_campaign import (
     EPS0,
     G0,
@@ -210,14 +211,61 @@ def test_quasistatic_mean_error_formula():
     assert scatter["N2_y"] == pytest.approx(-0.1)
     assert scatter["n_seeds"] == 3 and scatter["n_events"] == 30 and scatter["N"] == 1000
     assert scatter["dgamma"] == pytest.approx(3e-4) and scatter["strain_steady"] == 3.0
+    assert scatter["sigma_y_dof"] == 2  # the scatter of 3 seeds sets it: n - 1
+    assert scatter["N1_y_dof"] == 2
     own = row(mean, law="power3")
     assert own["sigma_y_err"] == pytest.approx(0.05 / np.sqrt(3))
+    assert own["sigma_y_dof"] == np.inf
     single = row(mean, law="power5")
     assert single["sigma_y_err"] == pytest.approx(0.03) and np.isnan(single["sigma_y_std"])
-    assert single["n_seeds"] == 1
+    assert single["n_seeds"] == 1 and single["sigma_y_dof"] == np.inf
     skipped = row(mean, law="piecewise")
     assert skipped["n_seeds"] == 2 and skipped["sigma_y"] == pytest.approx(1.1)
     assert skipped["sigma_y_err"] == pytest.approx(np.std([1.0, 1.2], ddof=1) / np.sqrt(2))
+    assert skipped["sigma_y_dof"] == 1
+
+
+@pytest.mark.parametrize(
+    ("values", "errors", "err", "dof"),
+    [
+        # two seeds 20 errors apart: their scatter, with one degree of freedom
+        ([1.0, 1.2], [0.01, 0.01], 0.2 / np.sqrt(2) / np.sqrt(2), 1.0),
+        # two seeds closer than their errors allow: the errors, the normal quantile
+        ([1.0, 1.01], [0.05, 0.03], np.sqrt((0.05**2 + 0.03**2) / 2 / 2), np.inf),
+        # one seed: its own error
+        ([2.0], [0.04], 0.04, np.inf),
+        # an unknown run error: the scatter alone
+        ([1.0, 1.1, np.nan], [np.nan, np.nan, 0.1], 0.1 / np.sqrt(2) / np.sqrt(2), 1.0),
+    ],
+)
+def test_seed_mean_error_and_its_dof_rule(values, errors, err, dof):
+    mean, std, got_err, got_dof = tables.seed_mean_error(np.array(values), np.array(errors))
+    finite = np.array(values)[np.isfinite(values)]
+    assert mean == pytest.approx(finite.mean())
+    assert got_err == pytest.approx(err, rel=1e-12)
+    assert got_dof == dof
+    lo, hi = tables.held_interval(mean, got_err, got_dof)
+    quantile = 12.706205 if dof == 1 else 1.959964
+    assert hi - mean == pytest.approx(quantile * err, rel=1e-6)
+
+
+def test_flow_mean_combines_scatter_and_run_errors():
+    """flow_mean uses seed_mean_error: a point whose seeds scatter beyond their errors gets
+    the scatter (1 dof), one whose seeds agree better than their errors allow gets the
+    errors (normal quantile), not the std / sqrt(2) of DRIVER_VERSION 2 that ignored them."""
+    base = {"law": "power3", "nearfield": "none", "mu": 0.0, "phi": 0.8, "ordered": False,
+            "strain_total": 5.0, "N1": 0.1, "N2": -0.05, "N1_sem": 0.01, "N2_sem": 0.01}
+    rows = []
+    for rate, (s1, s2), sem in ((1e-3, (1.0, 1.3), 0.02), (1e-4, (0.5, 0.501), 0.05)):
+        for seed, value in ((1, s1), (2, s2)):
+            rows.append(base | {"seed": seed, "rate_Estar": rate, "rate_G": rate / 0.02,
+                                "sigma": value, "sigma_sem": sem})
+    mean = tables.flow_mean(pd.DataFrame(rows))
+    fast = row(mean, rate_Estar=1e-3)
+    assert fast["sigma_err"] == pytest.approx(0.3 / 2) and fast["sigma_dof"] == 1
+    slow = row(mean, rate_Estar=1e-4)
+    assert slow["sigma_err"] == pytest.approx(0.05 / np.sqrt(2)) and slow["sigma_dof"] == np.inf
+    assert slow["sigma_err"] > slow["sigma_std"] / np.sqrt(2)
 
 
 def test_quasistatic_mean_checks_columns_and_sizes():
@@ -230,11 +278,13 @@ def test_quasistatic_mean_checks_columns_and_sizes():
         tables.quasistatic_mean(frame)
 
 
-def test_held_interval_is_normal():
-    lo, hi = tables.held_interval([1.0, 1.0, 1.0], [0.1, 0.1, np.nan], [3, 1, 2])
-    assert hi[:2] - 1.0 == pytest.approx(1.959964 * 0.1, rel=1e-5)
+def test_held_interval_uses_the_dof():
+    lo, hi = tables.held_interval([1.0] * 4, [0.1, 0.1, 0.1, np.nan], [np.inf, 1, 2, 1])
+    assert hi[:3] - 1.0 == pytest.approx(np.array([1.959964, 12.706205, 4.302653]) * 0.1,
+                                         rel=1e-5)
     assert lo[0] == pytest.approx(2.0 - hi[0])
-    assert np.isnan(hi[2])
+    assert np.isnan(hi[3])
+    assert np.isnan(tables.held_interval(1.0, 0.1, np.nan)[1])
 
 
 def test_fits_hb_held_at_quasistatic_recovers_k_and_m(flow, qs_mean):
@@ -366,10 +416,12 @@ def test_fits_master_holds_normal_stress_yields_at_the_quasistatic_mean(statics,
             expected = np.sum(weight * value) / np.sum(weight)
             birge = np.sqrt(np.sum(weight * (value - expected) ** 2) / (len(value) - 1))
             stderr = np.sum(weight) ** -0.5 * max(1.0, birge)
+            # a Birge-scaled error rests on the scatter of the phi values: n - 1 dof
+            quantile = stats.t.ppf(0.975, len(value) - 1) if birge > 1 else 1.959964
             for scaling in tables.SCALINGS:
                 r = row(master, law=law, nearfield="none", scaling=scaling, quantity=quantity)
                 assert r["yield"] == pytest.approx(expected, rel=1e-12), (law, quantity)
-                assert r["yield_hi"] - r["yield"] == pytest.approx(1.959964 * stderr, rel=1e-5)
+                assert r["yield_hi"] - r["yield"] == pytest.approx(quantile * stderr, rel=1e-5)
                 assert r["reason"] == ""
     # the held error widens k's interval against the same yield held exactly
     held = row(master, law="power3", nearfield="none", scaling="G", quantity="N1")
@@ -377,7 +429,8 @@ def test_fits_master_holds_normal_stress_yields_at_the_quasistatic_mean(statics,
     data = data[(data["law"] == "power3") & (data["nearfield"] == "none")
                 & (data["quantity"] == "N1") & ~data["ordered"].astype(bool)]
     exact = fit_master_curve(data["x"].to_numpy(), data["y"].to_numpy(),
-                             data["y_err"].to_numpy(), offset=held["yield"])
+                             data["y_err"].to_numpy(), offset=held["yield"],
+                             scatter=tables.MASTER_SCATTER)
     assert exact.get("k") == pytest.approx(held["k"], rel=1e-9)
     low, high = exact.ci95[exact.names.index("k")]
     assert held["k_hi"] - held["k_lo"] > 1.01 * (high - low)

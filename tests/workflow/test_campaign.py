@@ -292,6 +292,9 @@ def test_tables_cover_the_grid(campaign: Path):
     # a 64-particle packing can rearrange under the smallest quasi-static shear, so one
     # G_shear may come out negative; the stretch modulus drops axes that rearrange
     assert (statics["G"] > 0).all()
+    # every packing mechanically stable (the compressions push unstable ones off their saddle)
+    assert (statics["lambda_min"] > statics["lambda_tol"]).all()
+    assert (statics["lambda_tol"] > 0).all()
     assert (statics["G_shear"] > 0).mean() >= 0.75
     assert (statics["Z_no_rattlers"] >= 6.0).all()  # jammed: at least isostatic
     flow = pd.read_csv(tables / "flow.csv")

@@ -400,11 +400,13 @@ def _settings(job, **sections):
 
 
 def compress_settings(wildcards):
-    return _settings("compress", packing={k: config["packing"][k] for k in ("dphi", "ftol_rel")})
+    return _settings("compress", packing={k: config["packing"][k] for k in ("dphi", "ftol_rel")},
+                     rattler_contacts=config["statics"]["rattler_contacts"])
 
 
 def statics_settings(wildcards):
-    statics = {k: config["statics"][k] for k in ("ddelta", "dgamma", "nsteps")}
+    keys = ("ddelta", "dgamma", "nsteps", "rattler_contacts")
+    statics = {k: config["statics"][k] for k in keys}
     return _settings("statics", statics=statics, ftol_rel=config["packing"]["ftol_rel"])
 
 
@@ -438,6 +440,7 @@ def compress_params(wildcards, input, output):
     target only (no list of every phi, which would rerun it when a phi is added)."""
     return job_args(
         "compress", "--input", f"{INPUTS}/in.compress", "--code-hash", CODE_HASH["compress"],
+        "--rattler-contacts", config["statics"]["rattler_contacts"],
         inputs=INPUTS,
         data_in=input.start,
         law=law_args(wildcards.law),
@@ -451,6 +454,8 @@ def compress_params(wildcards, input, output):
 def statics_params(wildcards, input, output):
     return job_args(
         "statics", "--input", f"{INPUTS}/in.statics", "--code-hash", CODE_HASH["statics"],
+        "--elastic", output.elastic,
+        "--rattler-contacts", config["statics"]["rattler_contacts"],
         inputs=INPUTS,
         data_in=input.packing,
         law=law_args(wildcards.law),

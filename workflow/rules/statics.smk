@@ -1,5 +1,6 @@
-# Stage 2: statics per (law, phi, seed): contacts, overlaps and the shear
-# modulus from a quasi-static uniaxial stretch and a quasi-static shear.
+# Stage 2: statics per (law, phi, seed): contacts, overlaps, the linear-response elastic
+# constants (their isotropic shear modulus G sets the rates) and, as the paper's cross-check,
+# the modulus from a quasi-static uniaxial stretch and a quasi-static shear.
 
 
 rule statics:
@@ -8,6 +9,7 @@ rule statics:
     output:
         protocol=f"{STATICS_DIR}/protocol.txt",
         contacts=f"{STATICS_DIR}/contacts.dump",
+        elastic=f"{STATICS_DIR}/elastic.json",
     log:
         logged(f"{STATICS_DIR}/lammps.log"),
     benchmark:
@@ -25,6 +27,7 @@ rule modulus:
     input:
         protocols=statics_files("protocol.txt"),
         contacts=statics_files("contacts.dump"),
+        elastic=statics_files("elastic.json"),
     output:
         modulus=MODULUS,
     log:

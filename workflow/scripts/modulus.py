@@ -1,18 +1,24 @@
 """Snakemake adapter: statics of every seed of one (law, phi) -> modulus.json."""
 
 from analysis.campaign import modulus_summary, statics_record
-from analysis.io import read_contacts, read_statics_protocol, write_json
+from analysis.elastic import from_record
+from analysis.io import read_contacts, read_json, read_statics_protocol, write_json
 from analysis.logs import configure_logging
 
 log = configure_logging(snakemake)
 records = []
-for seed, protocol, contacts in zip(
-    snakemake.params.seeds, snakemake.input.protocols, snakemake.input.contacts, strict=True
+for seed, protocol, contacts, elastic in zip(
+    snakemake.params.seeds,
+    snakemake.input.protocols,
+    snakemake.input.contacts,
+    snakemake.input.elastic,
+    strict=True,
 ):
     record = statics_record(
         read_statics_protocol(protocol),
         read_contacts(contacts),
         rattler_contacts=snakemake.params.rattler_contacts,
+        elastic=from_record(read_json(elastic)),
     )
     records.append(
         {
