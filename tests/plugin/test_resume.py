@@ -356,39 +356,49 @@ def test_restart_keeps_the_velocities_of_the_last_step(start, tmp_path):
     assert np.abs(resumed - continued).max() <= 1e-10 * flow
 
 
-#: Run by a Python that stands in for a job killed while it finished: after its last
-#: checkpoint and its end state, before its HDF5 series and the checkpoint's removal.
-KILLED_WHILE_FINISHING = """
+#: A job whose stop rule is met once its samples reach strain 0.3 (a chunk boundary), as if by
+#: precision: the same for the uninterrupted, the killed and the resumed run, so that the test
+#: is about where a resumed run stops, not about the estimator. With argument "kill", it stands
+#: in for a job killed while it finished: after its last checkpoint and its end state, before
+#: its HDF5 series and the checkpoint's removal.
+STOPPING_JOB = """
 import os, sys
+from dataclasses import replace
 from analysis import jobs
-jobs._write_h5 = lambda *args, **kwargs: os._exit(137)
-sys.exit(jobs.main(sys.argv[1:]))
+rule = jobs._rule
+def stop_at(args, strain, stress, at_end):
+    verdict = rule(args, strain, stress, at_end)
+    if strain[-1] >= 0.3 - 1e-9:
+        verdict = replace(verdict, stop=True, reason="precision")
+    return verdict
+jobs._rule = stop_at
+if sys.argv[1] == "kill":
+    jobs._write_h5 = lambda *args, **kwargs: os._exit(137)
+sys.exit(jobs.main(sys.argv[2:]))
 """
 
 
 def test_a_run_killed_while_it_finished_stops_where_it_did(start, tmp_path):
-    """A run that met its precision at a checkpoint and was killed before its HDF5 series
+    """A run that met its stop rule at a checkpoint and was killed before its HDF5 series
     was written judges its checkpoint's samples before it runs on: it ends where the
     uninterrupted run ended, not one chunk later."""
-    def stopping(outdir: Path) -> list[str]:
+    def job(outdir: Path, mode: str) -> int:
         args = command(start, outdir, "ehd", 1)
-        args[args.index("--precision") + 1] = "0.5"  # met after a few chunks
-        return args + ["--strain-steady-min", "0.2"]
+        with open(outdir / "lammps.log", "a") as log:
+            return subprocess.run(
+                [sys.executable, "-c", STOPPING_JOB, mode, *args[args.index("shear"):]],
+                stdout=log, stderr=subprocess.STDOUT, timeout=600).returncode
 
     straight, killed = tmp_path / "straight", tmp_path / "killed"
     for outdir in (straight, killed):
         outdir.mkdir()
-    run(stopping(straight))
+    assert job(straight, "run") == 0
     frame, attrs = read_timeseries(straight / "stress.h5")
     assert attrs["stop_reason"] == "precision"
-    job = stopping(killed)[stopping(killed).index("shear"):]  # the job's own arguments
-    with open(killed / "lammps.log", "w") as log:
-        status = subprocess.run([sys.executable, "-c", KILLED_WHILE_FINISHING, *job],
-                                stdout=log, stderr=subprocess.STDOUT, timeout=600).returncode
-    assert status == 137 and (killed / MANIFEST).exists()
-    assert not (killed / "stress.h5").exists()
-    run(stopping(killed))
+    assert frame["strain"].iloc[-1] < STRAIN_MAX - 0.2
+    assert job(killed, "kill") == 137
+    assert (killed / MANIFEST).exists() and not (killed / "stress.h5").exists()
+    assert job(killed, "run") == 0
     assert "resumed from the checkpoint" in (killed / "lammps.log").read_text()
     resumed, _ = read_timeseries(killed / "stress.h5")
     np.testing.assert_array_equal(resumed["TimeStep"], frame["TimeStep"])
-
