@@ -18,8 +18,8 @@ packing:
   ftol_rel: 1.0e-7           # net-force tolerance relative to the mean contact force
 
 statics:
-  ddelta: 1.0e-4             # uniaxial stretch increments, to +- nsteps*ddelta
-  dgamma: 1.0e-4             # simple-shear increments, to nsteps*dgamma
+  ddelta: 1.0e-5             # uniaxial stretch increments, to +- nsteps*ddelta (1e-4 reaches
+  dgamma: 1.0e-5             # past the linear range at N = 200: bench/modulus_protocols.out)
   nsteps: 3
   rattler_contacts: 4        # fewer contacts: a rattler (removed recursively)
 

@@ -19,8 +19,8 @@ packing:
   ftol_rel: 1.0e-8           # default 1.0e-7
 
 statics:
-  ddelta: 5.0e-5             # default 1.0e-4; large packings rearrange at smaller strains
-  dgamma: 5.0e-5             # default 1.0e-4
+  ddelta: 5.0e-6             # default 1.0e-5; large packings rearrange at smaller strains
+  dgamma: 5.0e-6             # default 1.0e-5 (the tighter ftol_rel keeps dU above the noise)
   nsteps: 4                  # default 3
   rattler_contacts: 4
 

@@ -97,13 +97,13 @@ properties:
         type: number
         exclusiveMinimum: 0.0
         maximum: 0.05
-        default: 1.0e-4
+        default: 1.0e-5
       dgamma:
         description: Increment of the simple-shear strain gamma.
         type: number
         exclusiveMinimum: 0.0
         maximum: 0.05
-        default: 1.0e-4
+        default: 1.0e-5
       nsteps:
         description: Number of increments of each deformation.
         type: integer
