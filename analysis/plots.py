@@ -279,7 +279,7 @@ def _span(x: np.ndarray, log: bool = True, n: int = 100) -> np.ndarray:
 #: The cross-checks of the linear-response G in fig. 2: the statics protocols, marker and
 #: legend text (grey entries: the marker says the protocol, the colour the law).
 MODULUS_PROTOCOLS = {
-    "G_stretch": ("^", "stretch protocol"),
+    "G_stretch": ("+", "stretch protocol"),
     "G_shear": ("x", "shear protocol"),
 }
 
@@ -371,7 +371,12 @@ def fig2_modulus(statics: pd.DataFrame, fits_statics: pd.DataFrame) -> Figure:
     """Paper Fig. 2: G versus phi for every law, the linear-response G with its fits and the
     statics protocols beside it (one panel); error bars one standard deviation over seeds."""
     fig, axes = _grid(1, 1)
-    plot_modulus(statics, fits_statics, ax=axes[0, 0])
+    ax = axes[0, 0]
+    plot_modulus(statics, fits_statics, ax=ax)
+    if ax.get_legend() is not None:  # four laws and two protocols cover the data inside
+        ax.get_legend().remove()
+        fig.set_figwidth(1.5 * fig.get_figwidth())
+        _figure_legend(fig, ax)
     return fig
 
 

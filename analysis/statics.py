@@ -37,8 +37,10 @@ from analysis.geometry import freud_box, minimum_image
 
 #: Fewest contacts of a load-bearing particle in 3D (frictionless spheres: d + 1 = 4).
 MIN_CONTACTS = 4
-#: Relative drop of dU/delta^2 below its small-delta value that counts as a plastic event.
-PLASTIC_TOLERANCE = 0.3
+#: Relative change of dU/delta^2 from its small-delta value that counts as a plastic event:
+#: a contact that opens or closes within the steps bends the energy either way, while a smooth
+#: response changes by well under 1% over 3 x 1e-6 (bench/modulus_protocols.out).
+PLASTIC_TOLERANCE = 0.1
 
 
 # --------------------------------------------------------------------------------------------
@@ -223,8 +225,8 @@ class StretchModulus:
     delta_max : float
         Largest |delta| used.
     plastic : bool
-        True when a plastic event was detected: dU dropped, or dU/delta^2 fell more than
-        :data:`PLASTIC_TOLERANCE` below its small-delta value. Only the stretches before the
+        True when a plastic event was detected: dU dropped, or dU/delta^2 moved more than
+        :data:`PLASTIC_TOLERANCE` away from its small-delta value. Only the stretches before the
         event are fitted.
     """
 
@@ -252,7 +254,8 @@ def modulus_from_stretch(
 
     Plastic events: the stretches are walked in order of increasing |delta| (separately for
     delta > 0 and delta < 0); the walk stops at the first one where dU decreases, is not
-    positive, or where dU/delta^2 < (1 - tolerance) times its value at the smallest |delta|.
+    positive, or where dU/delta^2 differs by more than ``tolerance`` (relative, either way) from
+    its value at the smallest |delta|.
     Stretches from there on are excluded and ``plastic`` is set.
 
     Parameters
@@ -268,7 +271,7 @@ def modulus_from_stretch(
     cubic
         Whether to fit the delta^3 term.
     tolerance
-        Allowed relative drop of dU/delta^2.
+        Allowed relative change of dU/delta^2.
 
     Returns
     -------
@@ -307,7 +310,7 @@ def modulus_from_stretch(
             ratio = du / delta[index] ** 2
             if reference is None:
                 reference = ratio
-            if du <= 0.0 or du < previous or ratio < (1.0 - tolerance) * reference:
+            if du <= 0.0 or du < previous or abs(ratio - reference) > tolerance * reference:
                 plastic = True
                 break
             usable.append(int(index))

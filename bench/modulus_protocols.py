@@ -14,33 +14,35 @@ its relaxed constants. Compared per packing and mode:
 
 - the relaxed stretch moduli G_k (k = x, y, z: the volume-preserving uniaxial stretch of
   :mod:`analysis.statics`) against the protocol's G_x, G_y, G_z: the even part of the
-  energy, 2 dU / (3 delta^2 V) fitted over delta = 1, 2, 3 x 1e-4 before any plastic event,
-  as ``analysis.campaign.statics_record`` makes them;
+  energy, 2 dU / (3 delta^2 V) fitted over delta = 1, 2, 3 x ``statics.ddelta`` (1e-6)
+  before any plastic event, as ``analysis.campaign.statics_record`` makes them;
 - the simple-shear modulus C_66 (tilt xy) against the protocol's G_shear: the slope of the
-  straight line through sigma_xy at gamma = 0, 1, 2, 3 x 1e-4
+  straight line through sigma_xy at gamma = 0, 1, 2, 3 x ``statics.dgamma`` (1e-6)
   (:func:`analysis.statics.modulus_from_shear`).
 
 Plastic events. A stretch axis rearranged when the protocol's own rule flags it
 (:func:`analysis.statics.modulus_from_stretch`: dU falls, is not positive, or dU / delta^2
-falls more than 30% below its value at the smallest delta) or leaves no elastic point (G
-NaN). The shear gets the same rule on its stress increments: walking gamma = 1, 2, 3 x
-dgamma, an event is a stress increment d sigma_xy <= 0 (a drop, or no rise) or an
-incremental modulus d sigma_xy / d gamma more than 30% below the first step's. Both rules
-let through a smooth change of up to 30% over the three steps, far more than the 2% of the
-acceptance; so each mode is also classed *linear* when every step's secant modulus
+moves more than 10% away from its value at the smallest delta, either way: a contact that
+opens or closes) or leaves no elastic point (G NaN). The shear gets the same rule on its
+stress increments: walking gamma = 1, 2, 3 x dgamma, an event is a stress increment
+d sigma_xy <= 0 (a drop, or no rise) or an incremental modulus d sigma_xy / d gamma more
+than 10% away from the first step's. Both rules let through a smooth change of up to 10%
+over the three steps, more than the 2% of the acceptance; so each mode is also classed
+*linear* when every step's secant modulus
 (stretch: dU / delta^2; shear: the increment) is within the tolerance of the first step's:
 only then does the 3-step fit measure the linear response to the tolerance.
 
 Acceptance (a PASS/FAIL line): on every packing/mode whose protocol saw no plastic event,
 |G_LR / G_protocol - 1| <= tolerance (2%). Printed next to it: the same over the linear
-modes, and against the protocol's first step alone (strain 1e-4).
+modes, and against the protocol's first step alone.
 
 Where the linear response is, independently of the protocols' strain: every mode is
-repeated on the reference at a strain 10x below the protocols' (``--small-strain``, 1e-5,
-both signs, relaxed with relax.lmp at the campaign's tolerance; the modulus from the even
-part of the energy, stretch 2 dU / (3 delta^2 V), shear 2 dU / (gamma^2 V)). A mode still
-beyond the tolerance there is measured once more from the reference relaxed to a 10^4x
-tighter net force (``--tight-ftol-rel``, 1e-11) at 1e-5 and 1e-6, against the linear
+repeated on the reference at a strain 10x below the protocols' (``--small-strain``,
+default ddelta / 10, both signs, relaxed with relax.lmp at the campaign's tolerance; the
+modulus from the even part of the energy, stretch 2 dU / (3 delta^2 V), shear
+2 dU / (gamma^2 V)). A mode still beyond the tolerance there is measured once more from the
+reference relaxed to a 100x tighter net force (``--tight-ftol-rel``, default
+``statics.ftol_rel`` / 100) at that strain and 10x below, against the linear
 response of that tighter reference, with the rattlers held fixed (the campaign's setting)
 and free (``rattlers 0``: only atoms without contacts held, as the protocols hold none).
 
@@ -131,7 +133,7 @@ class Reference:
     law
         Law name of the campaign (``power1.5``, ``piecewise``, ...).
     ftol_rel
-        Net-force tolerance relative to the mean contact force (``packing.ftol_rel``).
+        Net-force tolerance relative to the mean contact force (``statics.ftol_rel``).
     workdir
         Folder for the reference dump that every deformation starts from.
 
@@ -217,7 +219,7 @@ class ProtocolMode:
     G
         The protocol's modulus (E*): the campaign's fit (NaN where no elastic point is left).
     G_first
-        The secant modulus of the first step alone (strain 1e-4).
+        The secant modulus of the first step alone.
     secant
         The secant moduli of every step relative to the first's (stretch: dU / delta^2 of the
         even part; shear: the stress increments).
@@ -284,7 +286,7 @@ def shear_mode(gamma: np.ndarray, sigma: np.ndarray, sigma0: float,
     -------
     ProtocolMode
         ``plastic`` by the stretch's rule applied to the stress increments: an increment
-        <= 0, or an incremental modulus more than PLASTIC_TOLERANCE below the first step's.
+        <= 0, or an incremental modulus more than PLASTIC_TOLERANCE away from the first step's.
     """
     g = np.concatenate([[0.0], gamma])
     s = np.concatenate([[sigma0], sigma])
@@ -292,7 +294,7 @@ def shear_mode(gamma: np.ndarray, sigma: np.ndarray, sigma0: float,
     increments = np.diff(s) / np.diff(g)
     plastic = bool(increments[0] <= 0.0
                    or np.any(increments <= 0.0)
-                   or np.any(increments < (1.0 - PLASTIC_TOLERANCE) * increments[0]))
+                   or np.any(np.abs(increments / increments[0] - 1.0) > PLASTIC_TOLERANCE))
     ratio = increments / increments[0]
     linear = bool(not plastic and np.all(np.abs(ratio - 1.0) <= tolerance))
     return ProtocolMode(fit.G, float(increments[0]), ratio, plastic, linear)
@@ -323,10 +325,11 @@ def main(argv: list[str] | None = None) -> int:
                         help="the campaign's config (laws, phi, seeds, tolerances)")
     parser.add_argument("--tolerance", type=float, default=0.02,
                         help="acceptance: largest |G_LR / G_protocol - 1| (default 0.02)")
-    parser.add_argument("--small-strain", type=float, default=1e-5,
-                        help="strain of the repeated modes (default 1e-5)")
-    parser.add_argument("--tight-ftol-rel", type=float, default=1e-11,
-                        help="net-force tolerance of the tighter reference (default 1e-11)")
+    parser.add_argument("--small-strain", type=float, default=None,
+                        help="strain of the repeated modes (default statics.ddelta / 10)")
+    parser.add_argument("--tight-ftol-rel", type=float, default=None,
+                        help="net-force tolerance of the tighter reference (default "
+                             "statics.ftol_rel / 100)")
     parser.add_argument("--output", type=Path, default=None,
                         help="write the report here instead of stdout")
     args = parser.parse_args(argv)
@@ -337,9 +340,12 @@ def main(argv: list[str] | None = None) -> int:
 
     config = yaml.safe_load(args.config.read_text())
     laws, phis, seeds = config["laws"], [fmt(p) for p in config["phi"]], config["seeds"]
-    ftol_rel = float(config["packing"]["ftol_rel"])
-    rattlers = int(config["statics"]["rattler_contacts"])
-    tol, small = args.tolerance, args.small_strain
+    statics = config["statics"]
+    ftol_rel = float(statics.get("ftol_rel", config["packing"]["ftol_rel"]))
+    rattlers = int(statics["rattler_contacts"])
+    tol = args.tolerance
+    small = args.small_strain or float(statics["ddelta"]) / 10
+    tight_ftol_rel = args.tight_ftol_rel or ftol_rel / 100
     start = time.perf_counter()
     tmp = tempfile.TemporaryDirectory(prefix="modulus_protocols_")
     workdir = Path(tmp.name)
@@ -357,7 +363,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{config['statics']['ddelta']:g} (stretch), {config['statics']['dgamma']:g} (shear) "
         f"x 1..{config['statics']['nsteps']}")
     say(f"# plastic: the protocol's rule (dU or the sigma_xy increment not rising, or its "
-        f"secant falling > {PLASTIC_TOLERANCE:.0%} below the first step's; stretch: also G "
+        f"secant moving > {PLASTIC_TOLERANCE:.0%} away from the first step's; stretch: also G "
         f"NaN); linear: every step's secant within {tol:.0%} of the first's")
     say()
 
@@ -452,8 +458,8 @@ def main(argv: list[str] | None = None) -> int:
         f"{tol:.0%} of the first): {len(linear) - len(bad_lin)} of {len(linear)} within "
         f"{tol:.0%}, largest |LR/protocol - 1| {linear['rel'].abs().max():.2%}")
     first = elastic["rel_first"].abs()
-    say(f"first step alone (strain 1e-4), modes without a plastic event: |LR/first - 1| "
-        f"largest {first.max():.2%}, median {first.median():.3%}; within {tol:.0%}: "
+    say(f"first step alone (strain {statics['ddelta']:g}), modes without a plastic event: "
+        f"|LR/first - 1| largest {first.max():.2%}, median {first.median():.3%}; within {tol:.0%}: "
         f"{int((first <= tol).sum())} of {len(elastic)}")
     for mode in MODES:
         part = elastic[elastic["mode"] == mode]
@@ -474,7 +480,7 @@ def main(argv: list[str] | None = None) -> int:
     beyond = table[~(table["rel_small"].abs() <= tol)]
     if not beyond.empty:
         say(f"beyond {tol:.0%} at {small:g}: measured again from the reference relaxed to "
-            f"ftol_rel {args.tight_ftol_rel:g}; LR there with the rattlers held (r{rattlers}) "
+            f"ftol_rel {tight_ftol_rel:g}; LR there with the rattlers held (r{rattlers}) "
             "and free (r0)")
         say(f"{'law':>9} {'phi':>5} {'seed':>4} {'mode':>7} {'LR r' + str(rattlers):>11} "
             f"{'LR r0':>11} {'G(' + format(small, 'g') + ')':>11} "
@@ -483,7 +489,7 @@ def main(argv: list[str] | None = None) -> int:
         for key, group in beyond.groupby(["law", "phi", "seed"], sort=False):
             t0 = time.perf_counter()
             ref = Reference(refs[(key[0], fmt(key[1]), key[2])], key[0], ftol_rel, workdir)
-            ref.relax(args.tight_ftol_rel)
+            ref.relax(tight_ftol_rel)
             tight, tight0 = lr_moduli(ref.constants(rattlers)), lr_moduli(ref.constants(0))
             for mode in group["mode"]:
                 g1, g2 = ref.modulus(mode, small), ref.modulus(mode, small / 10)

@@ -18,10 +18,11 @@ packing:
   ftol_rel: 1.0e-7           # net-force tolerance relative to the mean contact force
 
 statics:
-  ddelta: 1.0e-5             # uniaxial stretch increments, to +- nsteps*ddelta (1e-4 reaches
-  dgamma: 1.0e-5             # past the linear range at N = 200: bench/modulus_protocols.out)
+  ddelta: 1.0e-6             # uniaxial stretch increments, to +- nsteps*ddelta (1e-4 and 1e-5
+  dgamma: 1.0e-6             # reach past the linear range at N = 200: bench/modulus_protocols.out)
   nsteps: 3
   rattler_contacts: 4        # fewer contacts: a rattler (removed recursively)
+  ftol_rel: 1.0e-9           # net-force tolerance of the statics (dU ~ G ddelta^2 V is small)
 
 quasistatic:                 # zero-rate limit: the yield stress sigma_y of every (law, phi, seed)
   dgamma: 1.0e-3             # strain per affine step

@@ -19,10 +19,11 @@ packing:
   ftol_rel: 1.0e-8           # default 1.0e-7
 
 statics:
-  ddelta: 5.0e-6             # default 1.0e-5; large packings rearrange at smaller strains
-  dgamma: 5.0e-6             # default 1.0e-5 (the tighter ftol_rel keeps dU above the noise)
+  ddelta: 5.0e-7             # default 1.0e-6; large packings rearrange at smaller strains
+  dgamma: 5.0e-7             # default 1.0e-6
   nsteps: 4                  # default 3
   rattler_contacts: 4
+  ftol_rel: 5.0e-12          # default 1.0e-11: the energy changes are 4x smaller
 
 quasistatic:
   # the zero-rate end of every flow curve: the yield stress sigma_y, measured directly

@@ -24,10 +24,11 @@ packing:
   ftol_rel: 1.0e-7
 
 statics:
-  ddelta: 1.0e-4
-  dgamma: 1.0e-4
+  ddelta: 1.0e-4             # default 1.0e-6: coarser steps, to a looser tolerance (a cheaper
+  dgamma: 1.0e-4             # default 1.0e-6   cross-check of the linear-response G)
   nsteps: 2                  # default 3
   rattler_contacts: 4
+  ftol_rel: 1.0e-7           # default 1.0e-9
 
 quasistatic:
   dgamma: 2.0e-3             # default 1.0e-3

@@ -78,8 +78,11 @@ def test_fig2_modulus(campaign):
     assert len(laws) == 4
     assert len(ax.containers) == 3 * len(laws)  # G, G_stretch, G_shear
     assert fits(ax) >= 3  # the three power laws at least
-    labels = {text.get_text() for text in ax.get_legend().get_texts()}
+    (legend,) = fig.legends  # outside the panel: inside it covered the n = 5 points
+    labels = {text.get_text() for text in legend.get_texts()}
     assert {"stretch protocol", "shear protocol", "piecewise"} <= labels
+    law_markers = {plots.LAW_STYLES[law]["marker"] for law in laws if law in plots.LAW_STYLES}
+    assert not law_markers & {m for m, _ in plots.MODULUS_PROTOCOLS.values()}
     assert ax.get_yscale() == "log"
     render(fig)
 

@@ -15,6 +15,7 @@ statics:
   dgamma: 1.0e-4
   nsteps: 2
   rattler_contacts: 4
+  ftol_rel: 1.0e-7
 quasistatic:
   dgamma: 2.0e-3
   relax: fire

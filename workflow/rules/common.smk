@@ -405,9 +405,8 @@ def compress_settings(wildcards):
 
 
 def statics_settings(wildcards):
-    keys = ("ddelta", "dgamma", "nsteps", "rattler_contacts")
-    statics = {k: config["statics"][k] for k in keys}
-    return _settings("statics", statics=statics, ftol_rel=config["packing"]["ftol_rel"])
+    keys = ("ddelta", "dgamma", "nsteps", "rattler_contacts", "ftol_rel")
+    return _settings("statics", statics={k: config["statics"][k] for k in keys})
 
 
 def quasistatic_settings(wildcards):
@@ -459,7 +458,7 @@ def statics_params(wildcards, input, output):
         inputs=INPUTS,
         data_in=input.packing,
         law=law_args(wildcards.law),
-        ftol_rel=config["packing"]["ftol_rel"],
+        ftol_rel=config["statics"]["ftol_rel"],
         ddelta=config["statics"]["ddelta"],
         dgamma=config["statics"]["dgamma"],
         nsteps=config["statics"]["nsteps"],

@@ -97,13 +97,13 @@ properties:
         type: number
         exclusiveMinimum: 0.0
         maximum: 0.05
-        default: 1.0e-5
+        default: 1.0e-6
       dgamma:
         description: Increment of the simple-shear strain gamma.
         type: number
         exclusiveMinimum: 0.0
         maximum: 0.05
-        default: 1.0e-5
+        default: 1.0e-6
       nsteps:
         description: Number of increments of each deformation.
         type: integer
@@ -116,6 +116,15 @@ properties:
         minimum: 1
         maximum: 12
         default: 4
+      ftol_rel:
+        description: >
+          Net-force tolerance of the statics' relaxations (the reference state and every
+          protocol step), relative to the mean contact force: tighter than the packings',
+          because the protocols' energy changes are of order G ddelta^2 V.
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 1.0e-3
+        default: 1.0e-9
   quasistatic:
     description: >
       Athermal quasi-static shear per (law, phi, seed), the zero-rate limit: affine
