@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from spg_lammps import start
 
+from analysis.geometry import minimum_image
 from analysis.io import read_lammps_data, read_timeseries
 from analysis.lammps_plugin import open_lammps, repo_root
 
@@ -102,10 +103,10 @@ def test_launcher_flips_the_tilt(small, tmp_path):
     assert attrs["stop_reason"] == "strain_max"
 
 
-@pytest.mark.parametrize("relax", ["cg", "overdamped"])
+@pytest.mark.parametrize("relax", ["abcfire", "cg", "overdamped"])
 def test_relaxation_methods_agree_on_the_elastic_branch(small, tmp_path, relax):
-    """FIRE (the default), CG and steepest descent reach the same equilibria on the first
-    elastic branch: the start-up stress curve within 1% of the largest stress."""
+    """FIRE, ABC-FIRE (the default), CG and steepest descent reach the same equilibria on the
+    first elastic branch: the start-up stress curve within 1% of the largest stress."""
     curves = {}
     for method in ("fire", relax):
         result = launch(small, tmp_path / method, relax=method, ftol_rel=1e-6, dgamma=1e-3,
@@ -115,6 +116,29 @@ def test_relaxation_methods_agree_on_the_elastic_branch(small, tmp_path, relax):
     scale = np.abs(curves["fire"]).max()
     np.testing.assert_allclose(curves[relax], curves["fire"], atol=0.01 * scale)
     assert curves["fire"].iloc[-1] > curves["fire"].iloc[0]  # loading: stress grows
+
+
+def test_abcfire_reaches_fires_minimum_on_an_elastic_step(small, tmp_path):
+    """From the same start, one elastic step relaxed by ABC-FIRE ends where FIRE's does:
+    the same energy and positions, to what the net-force tolerance leaves (1e-10 of a mean
+    contact force here: positions within 1e-6 R up to a rigid translation, energies within
+    1e-9 relative)."""
+    ends = {}
+    for method in ("fire", "abcfire"):
+        result = launch(small, tmp_path / method, relax=method, ftol_rel=1e-10, dgamma=1e-3,
+                        strain_max=0.002, chunk=0.002)
+        assert result.returncode == 0, result.stderr
+        frame, _ = read_timeseries(tmp_path / method / "stress.h5")
+        assert frame["sigma_xy"].is_monotonic_increasing  # elastic: no stress drop
+        ends[method] = (frame, read_lammps_data(tmp_path / method / "final.data"))
+    (fire, fire_end), (abc, abc_end) = ends["fire"], ends["abcfire"]
+    np.testing.assert_allclose(abc["energy"], fire["energy"], rtol=1e-9)
+    # the shortest image (one run may have wrapped an atom the other did not), less the
+    # rigid translation, a zero mode along which the two drift apart by 2e-5 R
+    d = minimum_image(abc_end.positions - fire_end.positions, abc_end.box)
+    assert np.abs(d - d.mean(axis=0)).max() < 1e-6
+    # and it got there in fewer iterations
+    assert abc["iterations"].iloc[1:].sum() < fire["iterations"].iloc[1:].sum()
 
 
 def test_resumed_run_repeats_the_uninterrupted_one(small, tmp_path):

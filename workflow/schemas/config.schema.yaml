@@ -141,12 +141,13 @@ properties:
         default: 1.0e-3
       relax:
         description: >
-          Relaxation after each step: 'fire' (FIRE, time step from the contact
-          stiffness), 'cg' (conjugate gradients), or 'overdamped' (steepest descent:
+          Relaxation after each step: 'abcfire' (ABC-FIRE, FIRE with bias-corrected
+          velocity mixing: half FIRE's iterations), 'fire' (FIRE 2.0, time step from the
+          contact stiffness), 'cg' (conjugate gradients), or 'overdamped' (steepest descent:
           the equation of motion without flow, the faithful zero-rate dynamics, slowest).
         type: string
-        enum: [fire, cg, overdamped]
-        default: fire
+        enum: [abcfire, fire, cg, overdamped]
+        default: abcfire
       ftol_rel:
         description: Net-force tolerance of each relaxation, relative to the mean contact force.
         type: number
