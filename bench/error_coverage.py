@@ -493,8 +493,12 @@ def main(argv: list[str] | None = None) -> int:
     started = time.monotonic()
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
                             capture_output=True, text=True).stdout.strip() or "unknown"
+    # what the numbers depend on: the estimators and this script
+    edited = subprocess.run(["git", "diff", "--quiet", "HEAD", "--", "analysis",
+                             "bench/error_coverage.py"], cwd=ROOT).returncode != 0
+    state = "with uncommitted changes to analysis/ or this script" if edited else "clean"
     print(f"# error coverage; date {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
-          f"commit {commit} (with the working tree's changes); DRIVER_VERSION "
+          f"commit {commit} ({state}); DRIVER_VERSION "
           f"{DRIVER_VERSION}; seed {args.seed}; {args.series} synthetic series per case, "
           f"{args.stop_series} in section 4")
     print()
