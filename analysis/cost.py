@@ -31,10 +31,12 @@ least ``strain_steady_min``; otherwise at ``strain_max``. So the steady strain n
 and since sigma_xy is an intensive average over N particles, r^2 ∝ 1/N: a run measured at
 N_m with (tau, r) needs, at N and precision p,
 
-    S = S_transient + max(tau' r^2 (N_m / N) / p^2, strain_steady_min),
+    S = max(S_transient, strain_transient_min) + max(tau' r^2 (N_m / N) / p^2, strain_steady_min),
     tau' = max(tau, sample spacing of the target)  (g >= 1: tau is at least one sample),
 
-rounded up to the next stop-rule check (``strain_restart``) and clipped to ``strain_max``.
+rounded up to the next stop-rule check (``strain_restart``) and clipped to ``strain_max``;
+the target's ``strain_transient_min`` bounds the measured transient from below, as the stop
+rule's window never starts before it.
 Assumed: the transient strain and the correlation strain do not depend on N (the transient is
 a strain of the flow, tau the strain between plastic rearrangements that decorrelate the
 stress), and the drift check never holds a run back. tau, r^2 and the transient are the
@@ -112,6 +114,7 @@ def stop_strain(
     strain_max: float,
     check: float | None = None,
     spacing: float = 0.0,
+    transient_min: float = 0.0,
 ) -> float:
     """Estimated strain at which the stop rule ends a run (module docstring).
 
@@ -133,11 +136,14 @@ def stop_strain(
         Strain between two stop-rule checks (the rule stops only there); None: anywhere.
     spacing
         The target's sample spacing in strain, the smallest possible correlation strain.
+    transient_min
+        The target's ``strain_transient_min``: the window starts there at the earliest.
 
     Returns
     -------
     float
-        transient + max(tau' r^2 n_measured / n_target / precision^2, strain_steady_min),
+        max(transient, transient_min)
+        + max(tau' r^2 n_measured / n_target / precision^2, strain_steady_min),
         rounded up to a multiple of ``check``, at most ``strain_max``; ``strain_max`` if any
         measured input is not finite.
     """
@@ -146,7 +152,8 @@ def stop_strain(
         return float(strain_max)
     tau = max(float(correlation_strain), float(spacing))
     needed = tau * rel_std**2 * (n_measured / n_target) / precision**2
-    strain = max(float(transient), 0.0) + max(needed, float(strain_steady_min))
+    strain = max(float(transient), float(transient_min), 0.0) + max(needed,
+                                                                   float(strain_steady_min))
     if check:
         strain = math.ceil(strain / check - 1e-9) * check
     return float(min(strain, strain_max))
@@ -407,6 +414,7 @@ def campaign_core_hours(
                     m["n_particles"], n, shear["precision"], shear["strain_steady_min"],
                     shear["strain_max"], check=shear.get("strain_restart"),
                     spacing=shear.get("strain_sample", 0.0),
+                    transient_min=shear.get("strain_transient_min", 0.0),
                 )
             steps = strain / (rate_estar * dt)
             seconds = steps * n * float(m["core_s_per_particle_step"]) * seeds
@@ -455,6 +463,7 @@ def quasistatic_core_hours(
                 m["strain_transient"], m["correlation_strain"], m["rel_std"],
                 m["n_particles"], n, qs["precision"], qs["strain_steady_min"],
                 qs["strain_max"], check=qs.get("strain_restart"), spacing=qs["dgamma"],
+                transient_min=qs.get("strain_transient_min", 0.0),
             )
         steps = strain / qs["dgamma"]
         per_step = float(m["iterations_per_step"]) * (n / float(m["n_particles"])) ** exponent

@@ -155,6 +155,11 @@ def test_stop_strain_by_hand():
         20.0)
     # unknown statistics: to strain_max
     assert stop_strain(np.nan, 0.5, 0.2, 200, 200, 0.01, 10, 100) == 100.0
+    # the target's strain_transient_min holds a short measured transient back
+    assert stop_strain(1.5, 0.5, 0.2, 200, 10000, 0.01, 1, 1000,
+                       transient_min=2.0) == pytest.approx(6.0)
+    assert stop_strain(2.5, 0.5, 0.2, 200, 10000, 0.01, 1, 1000,
+                       transient_min=2.0) == pytest.approx(6.5)
 
 
 def test_stop_strain_predicts_where_the_stop_rule_stops(rng):
