@@ -41,8 +41,8 @@ SHEAR_PARTICLE_STEP_IMPLICIT = 6.0e-7
 QS_PARTICLE_ITERATION = 1.2e-7
 #: Relaxation iterations per quasi-static step: A (G dt_stable)^-B at fphi = 1 and N = 200
 #: (FIRE, ftol_rel 1e-4, dgamma 1e-3; within 2.4x of all 32 default runs), growing as N^(1/3).
-#: ABC-FIRE, the default since, takes about half as many (bench/quasistatic_relax.out): the
-#: estimates, and the time limits made from them, err long by about 2x.
+#: ABC-FIRE (quasistatic.relax: abcfire) takes about half as many
+#: (bench/quasistatic_relax.out): for it the estimates err long by about 2x.
 QS_ITERATIONS_A = 15.3
 QS_ITERATIONS_B = 1.65
 QS_ITERATIONS_N_EXPONENT = 1.0 / 3.0

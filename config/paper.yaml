@@ -29,7 +29,7 @@ quasistatic:
   # the zero-rate end of every flow curve: the yield stress sigma_y, measured directly
   # instead of by shearing down to eta_s*gdot/G = 1e-7 (90% of the old campaign's hours)
   dgamma: 5.0e-4             # default 1.0e-3
-  relax: abcfire
+  relax: fire
   ftol_rel: 1.0e-4
   strain_max: 5              # default 3
   strain_steady_min: 1       # default 0.5

@@ -32,7 +32,7 @@ statics:
 
 quasistatic:
   dgamma: 2.0e-3             # default 1.0e-3
-  relax: abcfire
+  relax: fire
   ftol_rel: 1.0e-4
   strain_max: 1              # default 3
   strain_steady_min: 0.2     # default 0.5

@@ -19,7 +19,7 @@ statics:
   rattler_contacts: 4
 quasistatic:
   dgamma: 2.0e-3
-  relax: abcfire
+  relax: fire
   ftol_rel: 1.0e-4
   strain_max: 0.4
   strain_steady_min: 0.2

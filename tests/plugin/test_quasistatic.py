@@ -28,7 +28,7 @@ INPUTS = repo_root() / "lammps_inputs"
 STRESSES = ["sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy", "sigma_xz", "sigma_yz"]
 
 
-def launch(datafile: Path, outdir: Path, *, relax: str = "abcfire", dgamma: float = 2e-3,
+def launch(datafile: Path, outdir: Path, *, relax: str = "fire", dgamma: float = 2e-3,
            ftol_rel: float = 1e-4, strain_max: float = 0.2, chunk: float = 0.05,
            wait: bool = True, extra: list[str] | None = None,
            ) -> subprocess.CompletedProcess | subprocess.Popen:
@@ -105,7 +105,7 @@ def test_launcher_flips_the_tilt(small, tmp_path):
 
 @pytest.mark.parametrize("relax", ["abcfire", "cg", "overdamped"])
 def test_relaxation_methods_agree_on_the_elastic_branch(small, tmp_path, relax):
-    """FIRE, ABC-FIRE (the default), CG and steepest descent reach the same equilibria on the
+    """FIRE (the default), ABC-FIRE, CG and steepest descent reach the same equilibria on the
     first elastic branch: the start-up stress curve within 1% of the largest stress."""
     curves = {}
     for method in ("fire", relax):
@@ -142,9 +142,7 @@ def test_abcfire_reaches_fires_minimum_on_an_elastic_step(small, tmp_path):
 
 
 def test_resumed_run_repeats_the_uninterrupted_one(small, tmp_path):
-    """SIGKILL after the first checkpoint, start again: the same series to round-off (the
-    neighbour list rebuilt at the restart sums the forces in another order, and each
-    relaxation carries that round-off on: below 1e-12 with FIRE, a few 1e-12 with ABC-FIRE)."""
+    """SIGKILL after the first checkpoint, start again: the same series to round-off."""
     straight = launch(small, tmp_path / "straight", strain_max=0.3, chunk=0.05)
     assert straight.returncode == 0, straight.stderr
     outdir = tmp_path / "killed"
@@ -166,7 +164,7 @@ def test_resumed_run_repeats_the_uninterrupted_one(small, tmp_path):
     b = read_timeseries(tmp_path / "straight" / "stress.h5")[0]
     np.testing.assert_array_equal(a["step"], b["step"])
     scale = np.abs(b[STRESSES].to_numpy()).max()
-    assert np.abs(a[STRESSES].to_numpy() - b[STRESSES].to_numpy()).max() <= 1e-10 * scale
+    assert np.abs(a[STRESSES].to_numpy() - b[STRESSES].to_numpy()).max() <= 1e-12 * scale
 
 
 def _jobs_under(parent: int) -> list[int]:

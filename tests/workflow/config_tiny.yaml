@@ -18,7 +18,7 @@ statics:
   ftol_rel: 1.0e-7
 quasistatic:
   dgamma: 2.0e-3
-  relax: abcfire
+  relax: fire
   ftol_rel: 1.0e-4
   strain_max: 1
   strain_steady_min: 0.2

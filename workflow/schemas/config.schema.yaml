@@ -141,13 +141,14 @@ properties:
         default: 1.0e-3
       relax:
         description: >
-          Relaxation after each step: 'abcfire' (ABC-FIRE, FIRE with bias-corrected
-          velocity mixing: half FIRE's iterations), 'fire' (FIRE 2.0, time step from the
-          contact stiffness), 'cg' (conjugate gradients), or 'overdamped' (steepest descent:
-          the equation of motion without flow, the faithful zero-rate dynamics, slowest).
+          Relaxation after each step: 'fire' (FIRE 2.0, time step from the contact
+          stiffness), 'abcfire' (ABC-FIRE, FIRE with bias-corrected velocity mixing: half
+          FIRE's iterations, but a resumed run is not the uninterrupted one bit for bit),
+          'cg' (conjugate gradients), or 'overdamped' (steepest descent: the equation of
+          motion without flow, the faithful zero-rate dynamics, slowest).
         type: string
-        enum: [abcfire, fire, cg, overdamped]
-        default: abcfire
+        enum: [fire, abcfire, cg, overdamped]
+        default: fire
       ftol_rel:
         description: Net-force tolerance of each relaxation, relative to the mean contact force.
         type: number
