@@ -50,6 +50,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from analysis.geometry import minimum_image  # noqa: E402
 from analysis.jobs import Session  # noqa: E402
 
 INPUTS = ROOT / "lammps_inputs"
@@ -77,12 +78,10 @@ def set_per_atom(session: Session, name: str, values: np.ndarray, count: int) ->
     session.lmp.scatter_atoms(name, 1, count, np.ctypeslib.as_ctypes(data))
 
 
-def minimum_image(session: Session, d: np.ndarray) -> np.ndarray:
-    h = np.array([[session.value("lx"), session.value("xy"), session.value("xz")],
-                  [0.0, session.value("ly"), session.value("yz")],
-                  [0.0, 0.0, session.value("lz")]])
-    s = np.linalg.solve(h, d.T)
-    return (h @ (s - np.rint(s))).T
+def shortest(session: Session, d: np.ndarray) -> np.ndarray:
+    """Displacements reduced to their shortest images in the current box."""
+    box = [session.value(k) for k in ("lx", "ly", "lz", "xy", "xz", "yz")]
+    return minimum_image(d, box)
 
 
 def predictor() -> tuple[Callable, Callable]:
@@ -101,7 +100,7 @@ def predictor() -> tuple[Callable, Callable]:
             set_per_atom(session, "x", affine, 3)
 
     def after(session: Session, elastic: bool) -> None:
-        step = minimum_image(session, positions(session) - state["affine"])
+        step = shortest(session, positions(session) - state["affine"])
         state["step"] = step if elastic else None
 
     return before, after
