@@ -297,17 +297,9 @@ def run_shear(session: Session, args: argparse.Namespace,
         # where the uninterrupted one did instead of running one chunk more
         frame, verdict = judge()
 
-    def reread() -> None:
-        """Continue from the checkpoint just written, as a resumed run would."""
-        restart = outdir / checkpoint.restart_name(session.step)
-        session("clear")
-        session.set("resume", "1")
-        session.set("restart_file", str(restart))
-        session.file(args.input)
-
     while verdict is None or not (verdict.stop or session.step >= nmax):
         if session.step > step0:
-            reread()
+            _reread(session, args)
         session(f"run {min(chunk, nmax - session.step)}")
         save()
         frame, verdict = judge()
@@ -318,10 +310,21 @@ def run_shear(session: Session, args: argparse.Namespace,
     # fresh neighbour build (write_restart rebuilds the ghosts under the old lists: the bound
     # was up to 30% off)
     if session.step > step0:
-        reread()
+        _reread(session, args)
     session("run 0 post no")
     extra = {"dt": dt, "dt_stable_end": session.value("f_move[2]")}
     _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, extra)
+
+
+def _reread(session: Session, args: argparse.Namespace) -> None:
+    """Continue from the checkpoint just written, as a run resumed from it would: read_restart
+    changes the last bit of the coordinates, so only a run that re-reads every checkpoint is
+    the resumed one bit for bit."""
+    restart = Path(args.outdir) / checkpoint.restart_name(session.step)
+    session("clear")
+    session.set("resume", "1")
+    session.set("restart_file", str(restart))
+    session.file(args.input)
 
 
 def _finish(session: Session, args: argparse.Namespace, done: str, frame: pd.DataFrame,
@@ -381,6 +384,8 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
     while True:
         k = len(rows) - 1
         if k < nmax and not judge_first:
+            if k > k0:
+                _reread(session, args)
             session(relax_setup)  # renewed per chunk, so that a resumed run sets up alike
             first = k + 1
             for k in range(first, min(first - 1 + chunk, nmax) + 1):
@@ -402,6 +407,8 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
         _progress(session, args, start, data[-1, 1], data[-1, 5], verdict, k - k0, nmax - k)
         if verdict.stop or k >= nmax:
             break
+    if k > k0:  # the end state as a run resumed at the last checkpoint has it
+        _reread(session, args)
     frame = pd.DataFrame(data, columns=QUASISTATIC_COLUMNS)
     frame["step"] = frame["step"].astype(np.int64)
     frame["iterations"] = frame["iterations"].astype(np.int64)

@@ -7,7 +7,8 @@ dgamma = 1e-3, net-force tolerance ftol_rel = 1e-4) is converged:
 1. halving the strain step (dgamma 1e-3 -> 5e-4) changes sigma_y by less than its error;
 2. tightening the force tolerance ten times (ftol_rel 1e-4 -> 1e-5) likewise;
 3. the relaxation: FIRE agrees with steepest descent (``overdamped``: the equation of motion
-   without flow, the faithful zero-rate dynamics) and with CG;
+   without flow, the faithful zero-rate dynamics), with CG, and with FIRE at LAMMPS's largest
+   step (``fire-t10``: tmax 10, the default to 7f876cb; today's is 5, relax_setup.lmp);
 
 every variant a real ``python -m analysis.launcher quasistatic`` job with the same stop rule
 (by default the campaign's, config/config.yaml ``quasistatic``), so that the errors are
@@ -81,15 +82,20 @@ VARIANTS: dict[str, tuple[str, float, float]] = {
     "ftol/10": ("fire", 1e-3, 1e-5),
     "cg": ("cg", 1e-3, 1e-4),
     "overdamped": ("overdamped", 1e-3, 1e-4),
+    "fire-t10": ("fire", 1e-3, 1e-4),
 }
+#: LAMMPS variables of a variant beyond its setting: FIRE's largest step at LAMMPS's default,
+#: 10x its first (the default to 7f876cb; relax_setup.lmp)
+EXTRA_VARS: dict[str, list[str]] = {"fire-t10": ["--var", "fire_tmax", "10"]}
 #: (item, what, variant compared with the campaign setting)
 COMPARISONS = (
     ("1", "strain step halved, dgamma 1e-3 -> 5e-4", "dgamma/2"),
     ("2", "force tolerance 10x tighter, ftol_rel 1e-4 -> 1e-5", "ftol/10"),
     ("3a", "FIRE vs steepest descent (overdamped)", "overdamped"),
     ("3b", "FIRE vs CG", "cg"),
+    ("3c", "FIRE vs FIRE with LAMMPS's tmax 10", "fire-t10"),
 )
-SOFT_VARIANTS = ("campaign", "cg", "overdamped")
+SOFT_VARIANTS = ("campaign", "cg", "overdamped", "fire-t10")
 PASS_FACTOR = 2.0  # PASS when |diff| <= PASS_FACTOR x combined error
 PATH_TOL = 0.01  # same path while |sigma_xy - sigma_xy(campaign)| <= PATH_TOL |sigma_y|
 
@@ -168,7 +174,7 @@ def launch_command(run: Run, stop: dict) -> list[str]:
         "--var", "data_in", str(run.packing), "--var", "law", law_args(run.law),
         "--var", "inputs", str(INPUTS), "--var", "dgamma", f"{dgamma:g}",
         "--var", "relax", relax, "--var", "ftol_rel", f"{ftol_rel:g}",
-        "--var", "outdir", str(run.outdir),
+        "--var", "outdir", str(run.outdir), *EXTRA_VARS.get(run.variant, []),
     ]
 
 
@@ -185,7 +191,8 @@ def run_jobs(runs: list[Run], stop: dict, parallel: int, reuse: bool) -> None:
             run.outdir.mkdir(parents=True)
             todo.append(run)
     # the slowest first, so that the two cores stay busy to the end
-    order = {"overdamped": 0, "dgamma/2": 1, "ftol/10": 2, "cg": 3, "campaign": 4}
+    order = {"overdamped": 0, "fire-t10": 1, "dgamma/2": 2, "ftol/10": 3, "cg": 4,
+             "campaign": 5}
     todo.sort(key=lambda r: order[r.variant])
     running: dict[int, tuple[Run, subprocess.Popen, float]] = {}
     while todo or running:

@@ -10,17 +10,22 @@ sets it), for ``--strain`` strain units, in one process on one core. The step lo
 ``analysis.jobs.run_quasistatic``'s (tilt, flip at half a box length, relax with
 ``relax_step.lmp``), without checkpoints; the candidates:
 
-- ``fire``: today's default (``relax_setup.lmp``: FIRE 2.0 with LAMMPS's defaults, alpha0
-  0.25, tmax 10, its time step from the stiffest contact);
-- ``fire-a0.1``: the same with ``min_modify alpha0 0.1`` (less velocity mixing at a restart);
-- ``fire-abc``: ``min_modify abcfire yes`` (ABC-FIRE, the bias-corrected mixing);
+- ``fire-t10``: the baseline, FIRE 2.0 with LAMMPS's defaults (alpha0 0.25, delaystep 20,
+  tmax 10), its first time step 0.3 of the stiffest mode's inertial time: the default up to
+  7f876cb;
+- ``fire``: today's default (``relax_setup.lmp``), the same with ``tmax 5``: its largest
+  step 1.5 of that time, below the 2 at which the integrator goes unstable on that mode;
+- ``fire-t3``, ``fire-t7``: the largest step 0.9 and 2.1 of that time;
+- ``fire-d5``: ``min_modify delaystep 5`` (the step grows after 5 downhill moves, not 20);
+- ``fire-abc``, ``fire-t10-abc``: ``min_modify abcfire yes`` (ABC-FIRE, the bias-corrected
+  velocity mixing), with tmax 5 and 10;
+- ``fire-t10-a0.1``: the baseline with ``min_modify alpha0 0.1`` (less mixing at a restart);
 - ``fire+pred``: a non-affine predictor: each step starts from the affine map plus the last
   elastic step's non-affine displacement (elastic: the stress rose), kept only where it lowers
   the net force of the start;
 - ``fire+jacobi``: FIRE with every atom's mass set to its contact stiffness,
   2 n sum_j f_ij / h_ij (floored at 0.1 of the median), re-set before each step, and a fixed
-  time step 0.3: a Jacobi-preconditioned FIRE;
-- ``fire-abc+pred``, ``fire-abc+jacobi``: ABC-FIRE with the predictor or the masses;
+  first time step 0.3: a Jacobi-preconditioned FIRE;
 - ``cg``: conjugate gradients (``quasistatic.relax: cg``); a run whose relaxation stalls
   above the tolerance is reported as failed.
 
@@ -29,7 +34,8 @@ two trajectories part at the first plastic event, so the plastic columns compare
 statistically alike events, not the same ones. Per packing and candidate: FIRE/CG iterations
 in total and over the elastic and plastic steps (sum, median per step), the wall seconds of
 the loop, the iterations per second, the mean sigma_xy over the second half and the number of
-stress drops; then the ratio of each candidate's total iterations and seconds to ``fire``'s.
+stress drops; then the ratio of each candidate's total iterations and seconds to the
+baseline's.
 """
 
 from __future__ import annotations
@@ -58,10 +64,14 @@ INPUTS = ROOT / "lammps_inputs"
 #: phi = 0.70) and the cheapest one (Hertz at 0.85)
 PACKINGS = [("power5", "0.7", 1), ("piecewise", "0.7", 1), ("power3", "0.7", 1),
             ("power1.5", "0.7", 1), ("power1.5", "0.85", 1)]
-CANDIDATES = ["fire", "fire-a0.1", "fire-abc", "fire+pred", "fire+jacobi", "fire-abc+pred",
-              "fire-abc+jacobi", "cg"]
-#: the FIRE options of the candidates' names (``fire-<option>``)
-MIN_MODIFY = {"a0.1": "min_modify alpha0 0.1", "abc": "min_modify abcfire yes"}
+CANDIDATES = ["fire-t10", "fire", "fire-abc", "fire-t10-abc", "fire-t10-a0.1", "fire-t3",
+              "fire-t7", "fire-d5", "fire+pred", "fire+jacobi", "cg"]
+#: the candidate the others are measured against: FIRE with LAMMPS's tmax, the default to 7f876cb
+BASELINE = "fire-t10"
+#: the FIRE options of the candidates' names (``fire-<option>``), applied after relax_setup.lmp
+MIN_MODIFY = {"a0.1": "min_modify alpha0 0.1", "abc": "min_modify abcfire yes",
+              "d5": "min_modify delaystep 5", "t3": "min_modify tmax 3",
+              "t7": "min_modify tmax 7", "t10": "min_modify tmax 10"}
 
 
 def law_args(law: str) -> str:
@@ -226,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
         for candidate in args.candidates:
             with tempfile.TemporaryDirectory() as workdir:
                 r = run(data, law, candidate, config, args.strain, Path(workdir))
-            if candidate == "fire":
+            if candidate == BASELINE:
                 base = r
             ratio_it = base["iterations"] / r["iterations"] if base else math.nan
             ratio_s = base["seconds"] / r["seconds"] if base else math.nan
@@ -240,12 +250,14 @@ def main(argv: list[str] | None = None) -> int:
                 f"{r['sigma']:10.3e} {ratio_it:6.2f} {ratio_s:5.2f}"
                 + (f"  FAILED {r['failed']}" if r["failed"] else ""))
     say()
-    say("## totals over the packings: iterations, seconds, and today's FIRE over each")
-    fire_it, fire_s = totals.get("fire", [math.nan, math.nan])
+    say(f"## totals over the packings: iterations, seconds, and {BASELINE} over each")
+    fire_it, fire_s = totals.get(BASELINE, [math.nan, math.nan])
     for candidate, (it, s) in totals.items():
         note = "" if candidate in complete else " (a run failed: partial)"
-        say(f"{candidate:>12}: {it:11.0f} iterations, {s:7.1f} s; fire / this: "
+        say(f"{candidate:>12}: {it:11.0f} iterations, {s:7.1f} s; {BASELINE} / this: "
             f"{fire_it / it:5.2f} (iterations), {fire_s / s:5.2f} (seconds){note}")
+    # another job beside this one inflates the seconds, never the iterations
+    say(f"# load average at the end {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
     return 0
 
 

@@ -26,8 +26,8 @@ statics:
 
 quasistatic:                 # zero-rate limit: the yield stress sigma_y of every (law, phi, seed)
   dgamma: 1.0e-3             # strain per affine step
-  relax: fire                # after each step: fire, abcfire (half FIRE's iterations, but not
-                             # bit for bit on resume), cg or overdamped (steepest descent)
+  relax: fire                # after each step: fire, abcfire (ABC-FIRE: 5% fewer iterations),
+                             # cg or overdamped (steepest descent)
   ftol_rel: 1.0e-4           # net-force tolerance relative to the mean contact force
   strain_max: 3              # stop here at the latest ...
   strain_steady_min: 0.5     # ... or once the steady window is this long and

@@ -118,35 +118,39 @@ def test_relaxation_methods_agree_on_the_elastic_branch(small, tmp_path, relax):
     assert curves["fire"].iloc[-1] > curves["fire"].iloc[0]  # loading: stress grows
 
 
-def test_abcfire_reaches_fires_minimum_on_an_elastic_step(small, tmp_path):
-    """From the same start, one elastic step relaxed by ABC-FIRE ends where FIRE's does:
-    the same energy and positions, to what the net-force tolerance leaves (1e-10 of a mean
-    contact force here: positions within 1e-6 R up to a rigid translation, energies within
-    1e-9 relative)."""
+@pytest.mark.parametrize("relax", ["fire", "abcfire"])
+def test_relaxation_reaches_the_minimum_of_lammps_default_fire(small, tmp_path, relax):
+    """From the same start, elastic steps relaxed by today's FIRE (its largest time step 5x
+    the first, below the integrator's stability bound) or ABC-FIRE end where FIRE with
+    LAMMPS's default (10x, the default to 7f876cb) does: the same energies and positions, to
+    what the net-force tolerance leaves (1e-10 of a mean contact force here: positions within
+    1e-6 R up to a rigid translation, energies within 1e-9 relative), in fewer iterations."""
     ends = {}
-    for method in ("fire", "abcfire"):
-        result = launch(small, tmp_path / method, relax=method, ftol_rel=1e-10, dgamma=1e-3,
-                        strain_max=0.002, chunk=0.002)
+    for name, method, extra in (("lammps", "fire", ["--var", "fire_tmax", "10"]),
+                                ("new", relax, None)):
+        result = launch(small, tmp_path / name, relax=method, ftol_rel=1e-10, dgamma=1e-3,
+                        strain_max=0.002, chunk=0.002, extra=extra)
         assert result.returncode == 0, result.stderr
-        frame, _ = read_timeseries(tmp_path / method / "stress.h5")
+        frame, _ = read_timeseries(tmp_path / name / "stress.h5")
         assert frame["sigma_xy"].is_monotonic_increasing  # elastic: no stress drop
-        ends[method] = (frame, read_lammps_data(tmp_path / method / "final.data"))
-    (fire, fire_end), (abc, abc_end) = ends["fire"], ends["abcfire"]
-    np.testing.assert_allclose(abc["energy"], fire["energy"], rtol=1e-9)
+        ends[name] = (frame, read_lammps_data(tmp_path / name / "final.data"))
+    (old, old_end), (new, new_end) = ends["lammps"], ends["new"]
+    np.testing.assert_allclose(new["energy"], old["energy"], rtol=1e-9)
     # the shortest image (one run may have wrapped an atom the other did not), less the
     # rigid translation, a zero mode along which the two drift apart by 2e-5 R
-    d = minimum_image(abc_end.positions - fire_end.positions, abc_end.box)
+    d = minimum_image(new_end.positions - old_end.positions, new_end.box)
     assert np.abs(d - d.mean(axis=0)).max() < 1e-6
-    # and it got there in fewer iterations
-    assert abc["iterations"].iloc[1:].sum() < fire["iterations"].iloc[1:].sum()
+    assert new["iterations"].iloc[1:].sum() < old["iterations"].iloc[1:].sum()
 
 
-def test_resumed_run_repeats_the_uninterrupted_one(small, tmp_path):
-    """SIGKILL after the first checkpoint, start again: the same series to round-off."""
-    straight = launch(small, tmp_path / "straight", strain_max=0.3, chunk=0.05)
+@pytest.mark.parametrize("relax", ["fire", "abcfire"])
+def test_resumed_run_repeats_the_uninterrupted_one(small, tmp_path, relax):
+    """SIGKILL after the first checkpoint, start again: the same series and end state, bit
+    for bit (the uninterrupted run, too, continues from each checkpoint re-read)."""
+    straight = launch(small, tmp_path / "straight", strain_max=0.3, chunk=0.05, relax=relax)
     assert straight.returncode == 0, straight.stderr
     outdir = tmp_path / "killed"
-    proc = launch(small, outdir, strain_max=0.3, chunk=0.05, wait=False)
+    proc = launch(small, outdir, strain_max=0.3, chunk=0.05, wait=False, relax=relax)
     deadline = time.monotonic() + 300
     while not (outdir / "checkpoint.json").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -157,14 +161,16 @@ def test_resumed_run_repeats_the_uninterrupted_one(small, tmp_path):
     assert proc.returncode == 1
     assert "quasi-static test killed failed (exit status 137): no ERROR in the log" in stderr
     assert not (outdir / "stress.h5").exists() and any(outdir.glob("restart.*.lmp"))
-    resumed = launch(small, outdir, strain_max=0.3, chunk=0.05)
+    resumed = launch(small, outdir, strain_max=0.3, chunk=0.05, relax=relax)
     assert resumed.returncode == 0, resumed.stderr
     assert "resumed from the checkpoint after" in (outdir / "lammps.log").read_text()
     a = read_timeseries(outdir / "stress.h5")[0]
     b = read_timeseries(tmp_path / "straight" / "stress.h5")[0]
     np.testing.assert_array_equal(a["step"], b["step"])
-    scale = np.abs(b[STRESSES].to_numpy()).max()
-    assert np.abs(a[STRESSES].to_numpy() - b[STRESSES].to_numpy()).max() <= 1e-12 * scale
+    np.testing.assert_array_equal(a[STRESSES].to_numpy(), b[STRESSES].to_numpy())
+    np.testing.assert_array_equal(a["iterations"], b["iterations"])
+    ends = [read_lammps_data(d / "final.data") for d in (outdir, tmp_path / "straight")]
+    np.testing.assert_array_equal(ends[0].positions, ends[1].positions)
 
 
 def _jobs_under(parent: int) -> list[int]:

@@ -141,11 +141,11 @@ properties:
         default: 1.0e-3
       relax:
         description: >
-          Relaxation after each step: 'fire' (FIRE 2.0, time step from the contact
-          stiffness), 'abcfire' (ABC-FIRE, FIRE with bias-corrected velocity mixing: half
-          FIRE's iterations, but a resumed run is not the uninterrupted one bit for bit),
-          'cg' (conjugate gradients), or 'overdamped' (steepest descent: the equation of
-          motion without flow, the faithful zero-rate dynamics, slowest).
+          Relaxation after each step: 'fire' (FIRE 2.0, its time step from the contact
+          stiffness and kept below its stability bound), 'abcfire' (ABC-FIRE, the same with
+          bias-corrected velocity mixing: 5% fewer iterations), 'cg' (conjugate gradients),
+          or 'overdamped' (steepest descent: the equation of motion without flow, the
+          faithful zero-rate dynamics, slowest).
         type: string
         enum: [fire, abcfire, cg, overdamped]
         default: fire
