@@ -40,11 +40,11 @@ SHEAR_PARTICLE_STEP_IMPLICIT = 6.0e-7
 #: One-core seconds per particle and relaxation iteration of a quasi-static run (0.9-1.6e-7).
 QS_PARTICLE_ITERATION = 1.2e-7
 #: Relaxation iterations per quasi-static step: A (G dt_stable)^-B at fphi = 1 and N = 200
-#: (FIRE, ftol_rel 1e-4, dgamma 1e-3; within 2.4x of all 32 default runs), growing as N^(1/3).
-#: ABC-FIRE (quasistatic.relax: abcfire) takes about half as many
-#: (bench/quasistatic_relax.out): for it the estimates err long by about 2x.
-QS_ITERATIONS_A = 15.3
-QS_ITERATIONS_B = 1.65
+#: (FIRE with tmax 5, ftol_rel 1e-4, dgamma 1e-3: the least-squares fit on the logarithms of
+#: the 32 default runs of bench/quasistatic_stage.out, every one within 1.7x of it), growing
+#: as N^(1/3). ABC-FIRE (quasistatic.relax: abcfire) takes about 5% fewer.
+QS_ITERATIONS_A = 50.5
+QS_ITERATIONS_B = 0.578
 QS_ITERATIONS_N_EXPONENT = 1.0 / 3.0
 QS_ITERATIONS_N_REF = 200
 

@@ -4,11 +4,13 @@
         [--output FILE]
 
 BASELINE and CANDIDATE are project folders that ran the same config's quasi-static stage
-(``results/<campaign>/`` and Snakemake's ``benchmarks/<campaign>/``) on the same machine: for
-issue 19, a fresh clone of 7f876cb (FIRE with LAMMPS's tmax 10) and one of today's main. Per
-(law, phi, seed): the relaxation and commit that made each run, its job's core-seconds
-(Snakemake's benchmark ``cpu_time``; ``s`` is the wall time), its relaxation iterations (the
-HDF5 ``iterations``), and z = (candidate - baseline) / sqrt(err_b^2 + err_c^2) of sigma_y,
+(``results/<campaign>/``, ``logs/<campaign>/`` and Snakemake's ``benchmarks/<campaign>/``) on
+the same machine: for issue 19, a fresh clone of 7f876cb (FIRE with LAMMPS's tmax 10) and one
+of today's main. Per (law, phi, seed): the relaxation and commit that made each run, the CPU
+seconds of its LAMMPS loops (from its log: each "Loop time" times its "CPU use"; the loops
+are over 90% of a quasi-static job, and Snakemake's benchmark ``cpu_time`` samples the job
+and misses part of its time), its job's wall seconds (the benchmark's ``s``), its relaxation
+iterations (the HDF5 ``iterations``), and z = (candidate - baseline) / sqrt(err_b^2 + err_c^2) of sigma_y,
 N1_y and N2_y (``tables/quasistatic.csv``). Then the totals: the ratio of core-seconds and of
 iterations; per quantity sum z^2 against chi^2 with one degree of freedom per run (p) and the
 largest |z|; and the acceptance of issue 19: at least 3x fewer core-seconds in all, p > 0.01
@@ -50,6 +52,20 @@ def digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def loop_cpu_seconds(log: Path) -> float:
+    """CPU seconds of a run's LAMMPS loops: every "Loop time of T" times the "P% CPU use"
+    that follows it (100% where none does: the runs of no step)."""
+    lines = log.read_text().splitlines()
+    total = 0.0
+    for i, line in enumerate(lines):
+        if line.startswith("Loop time of "):
+            seconds = float(line.split()[3])
+            following = next((x for x in lines[i + 1:i + 3] if x.strip()), "")
+            share = float(following.split("%")[0]) / 100 if "% CPU use" in following else 1.0
+            total += seconds * share
+    return total
+
+
 def campaign_runs(project: Path, campaign: str) -> pd.DataFrame:
     """One row per quasi-static run: the table's yields and errors, core-seconds, wall
     seconds, iterations, relaxation, commit and the packing's hash."""
@@ -69,7 +85,9 @@ def campaign_runs(project: Path, campaign: str) -> pd.DataFrame:
         rows.append({**{k: record[k] for k in KEYS},
                      **{q: record[q] for q in QUANTITIES},
                      **{f"{q}_err": record[f"{q}_err"] for q in QUANTITIES},
-                     "core_s": float(bench["cpu_time"].iloc[-1]),
+                     "core_s": loop_cpu_seconds(project / "logs" / campaign / where
+                                                / "lammps.log"),
+                     "bench_cpu_s": float(bench["cpu_time"].iloc[-1]),
                      "wall_s": float(bench["s"].iloc[-1]),
                      "iterations": int(frame["iterations"].sum()),
                      "per_step": float(frame["iterations"].iloc[1:].mean()),
@@ -107,8 +125,9 @@ def main(argv: list[str] | None = None) -> int:
         say(f"# {name}: relax {', '.join(sorted(set(frame['relax'])))}; commit "
             f"{', '.join(sorted(set(frame['commit'])))}")
     say(f"# the same packings (sha256 of every packing.data): {'yes' if same_packings else 'NO'}")
-    say("# core_s: the job's CPU seconds (Snakemake benchmark cpu_time); it: relaxation "
-        "iterations; z = (candidate - baseline) / combined error")
+    say("# core_s: CPU seconds of the run's LAMMPS loops (each Loop time x its CPU use, from "
+        "its log: Snakemake's benchmark cpu_time samples the job and misses part of it); it: "
+        "relaxation iterations; z = (candidate - baseline) / combined error")
     say(f"{'law':>9} {'phi':>5} {'seed':>4} {'core_s b':>9} {'core_s c':>9} {'x':>5} "
         f"{'it b':>9} {'it c':>9} {'x':>5} {'sigma_y b':>10} {'sigma_y c':>10} "
         f"{'z sig':>6} {'z N1':>6} {'z N2':>6}")
@@ -126,10 +145,12 @@ def main(argv: list[str] | None = None) -> int:
     say()
     speedup = base["core_s"].sum() / cand["core_s"].sum()
     say(f"## totals over {len(base)} runs")
-    say(f"core-seconds: baseline {base['core_s'].sum():.0f}, candidate "
-        f"{cand['core_s'].sum():.0f}: {speedup:.2f}x (wall seconds of the jobs "
-        f"{base['wall_s'].sum():.0f} and {cand['wall_s'].sum():.0f}: "
-        f"{base['wall_s'].sum() / cand['wall_s'].sum():.2f}x)")
+    say(f"core-seconds in the loops: baseline {base['core_s'].sum():.0f}, candidate "
+        f"{cand['core_s'].sum():.0f}: {speedup:.2f}x")
+    say(f"the jobs (Snakemake's benchmarks): wall seconds {base['wall_s'].sum():.0f} and "
+        f"{cand['wall_s'].sum():.0f} ({base['wall_s'].sum() / cand['wall_s'].sum():.2f}x), "
+        f"sampled cpu_time {base['bench_cpu_s'].sum():.0f} and "
+        f"{cand['bench_cpu_s'].sum():.0f}")
     say(f"iterations: baseline {base['iterations'].sum()}, candidate "
         f"{cand['iterations'].sum()}: {base['iterations'].sum() / cand['iterations'].sum():.2f}x")
     for q in QUANTITIES:
