@@ -740,7 +740,8 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
     a free yield whose interval reaches zero is drawn as an upper bound (hollow downward
     triangle at the top of the interval). Without: the free-fit values alone (filled). phi_c
     of each law from :func:`analysis.tables.critical_phi` (the fixed-exponent G fit, else the
-    free one); laws without phi_c are left out.
+    free one, else the mean overlap's; none pinned at a bound); laws without phi_c are left
+    out.
     """
     ax = _axes(ax)
     rows = fits_hb[(fits_hb["quantity"] == "sigma") & (fits_hb["nearfield"] == nearfield)] if (

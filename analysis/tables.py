@@ -484,10 +484,13 @@ def fits_statics(
 
 def critical_phi(fits: pd.DataFrame, law: str) -> float:
     """phi_c of a law from :func:`fits_statics`: the fixed-exponent G fit if it succeeded,
-    else the free one; NaN if neither did."""
-    for quantity in ("G_fixed", "G_free"):
+    else the free one, else the mean overlap's (where it vanishes, linear in phi); a fit
+    with a parameter pinned at a bound does not count (the piecewise law's free G fit runs
+    to its largest exponent and a phi_c of 0.2). NaN if none succeeded."""
+    for quantity in ("G_fixed", "G_free", "eps"):
         row = fits[(fits["law"] == law) & (fits["quantity"] == quantity)]
-        if len(row) and np.isfinite(row["phi_c"].iloc[0]):
+        if (len(row) and np.isfinite(row["phi_c"].iloc[0])
+                and "at bound" not in str(row["reason"].iloc[0])):
             return float(row["phi_c"].iloc[0])
     return float("nan")
 

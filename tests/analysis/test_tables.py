@@ -100,6 +100,18 @@ def test_fits_statics_recovers_laws(statics):
     assert np.isfinite(tables.critical_phi(fits, "piecewise"))
 
 
+def test_critical_phi_passes_over_a_fit_pinned_at_a_bound(statics):
+    """A G fit whose exponent ran to its bound (the piecewise law's, phi_c 0.2) gives no
+    phi_c: the mean overlap's does."""
+    fits = tables.fits_statics(statics)
+    free = (fits["law"] == "piecewise") & (fits["quantity"] == "G_free")
+    fits.loc[free, ["phi_c", "reason"]] = [0.21, "at bound: exponent = 20 (upper)"]
+    eps = row(fits, law="piecewise", quantity="eps")["phi_c"]
+    assert tables.critical_phi(fits, "piecewise") == eps
+    fits.loc[fits["quantity"] == "eps", "reason"] = "at bound: phi_c = 0.7 (upper)"
+    assert np.isnan(tables.critical_phi(fits, "piecewise"))
+
+
 def test_fits_statics_too_few_phi(statics):
     fits = tables.fits_statics(statics[statics["phi"].isin([0.8, 0.9])])
     assert row(fits, law="power3", quantity="G_fixed")["reason"] == ""
