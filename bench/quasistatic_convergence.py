@@ -43,6 +43,15 @@ jobs run at once by default: ``--jobs 1`` for one)::
     .venv/bin/python bench/quasistatic_convergence.py --precision 0.025 \
         --strain-steady-min 3 --strain-max 10 --workdir /tmp/qs_conv_long --skip-tables
 
+The second state point, the costliest of the default (n = 5 at phi = 0.70), over the first 0.3
+strain units only (steepest descent took more than 11 minutes to relax a single stress drop
+there, so a run to the campaign's strain_max takes hours), in about 3 minutes::
+
+    .venv/bin/python bench/quasistatic_convergence.py --law power5 --phi 0.7 \
+        --variants fire-t10 overdamped --skip-tables --strain-max 0.3 \
+        --strain-transient-min 0.1 --strain-steady-min 0.1 --precision 1e-9 \
+        > bench/quasistatic_convergence_n5.out
+
 Run folders go to ``--workdir`` (default /tmp/quasistatic_convergence; ``--reuse`` keeps the
 finished runs there instead of running them again). ``--smoke`` runs every job to strain 0.005
 only (seconds), to check the script. A missing campaign packing is an error unless

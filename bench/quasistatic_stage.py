@@ -13,7 +13,8 @@ and misses part of its time), its job's wall seconds (the benchmark's ``s``), it
 iterations (the HDF5 ``iterations``), and z = (candidate - baseline) / sqrt(err_b^2 + err_c^2) of sigma_y,
 N1_y and N2_y (``tables/quasistatic.csv``). Then the totals: the ratio of core-seconds and of
 iterations; per quantity sum z^2 against chi^2 with one degree of freedom per run (p) and the
-largest |z|; and the acceptance of issue 19: at least 3x fewer core-seconds in all, p > 0.01
+largest |z|; the stress drops (count per strain and mean size, from the tables); and the
+acceptance of issue 19: at least 3x fewer core-seconds in all, p > 0.01
 for sigma_y and no |z| above 3.5. The packings must be the same files (compared by hash).
 """
 
@@ -85,6 +86,7 @@ def campaign_runs(project: Path, campaign: str) -> pd.DataFrame:
         rows.append({**{k: record[k] for k in KEYS},
                      **{q: record[q] for q in QUANTITIES},
                      **{f"{q}_err": record[f"{q}_err"] for q in QUANTITIES},
+                     **{k: record[k] for k in ("n_events", "mean_drop", "strain_steady")},
                      "core_s": loop_cpu_seconds(project / "logs" / campaign / where
                                                 / "lammps.log"),
                      "bench_cpu_s": float(bench["cpu_time"].iloc[-1]),
@@ -153,6 +155,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{cand['bench_cpu_s'].sum():.0f}")
     say(f"iterations: baseline {base['iterations'].sum()}, candidate "
         f"{cand['iterations'].sum()}: {base['iterations'].sum() / cand['iterations'].sum():.2f}x")
+    rate_ratio = ((cand["n_events"] / cand["strain_steady"])
+                  / (base["n_events"] / base["strain_steady"]))
+    say(f"stress drops in the steady windows: baseline {base['n_events'].sum()} over "
+        f"{base['strain_steady'].sum():.2f} strain units, candidate {cand['n_events'].sum()} "
+        f"over {cand['strain_steady'].sum():.2f}; per run, candidate / baseline: drops per "
+        f"strain median {rate_ratio.median():.3f} (quartiles {rate_ratio.quantile(0.25):.3f}, "
+        f"{rate_ratio.quantile(0.75):.3f}), mean drop size median "
+        f"{(cand['mean_drop'] / base['mean_drop']).median():.3f}")
     for q in QUANTITIES:
         chi2 = float((z[q] ** 2).sum())
         say(f"{q}: sum z^2 = {chi2:.1f} over {len(base)} runs, p = "
