@@ -40,8 +40,9 @@ quasistatic:                 # zero-rate limit: the yield stress sigma_y of ever
 shear:
   rate_units: G              # rates below are eta_s*gdot/G, G from the statics
   # the zero-rate end of each curve is the quasi-static run; half-decade steps below 1e-2
-  # give the Herschel-Bulkley fits five points (fits.hb_rate_G_max)
-  rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4]
+  # and 1e-5 give the Herschel-Bulkley fits six points (fits.hb_rate_G_max); at 1e-5 the
+  # stress is 2.0-4.9 sigma_y, at 1e-4 3.6-15 (docs/campaign.md, "What it costs")
+  rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 1.0e-5]
   strain_max: 5              # stop here at the latest (paper: 100) ...
   strain_steady_min: 2       # ... or once the steady window is this long and
   precision: 0.05            # the error of its mean is at most 5% of it
