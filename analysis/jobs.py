@@ -135,13 +135,14 @@ def make_plan(args: argparse.Namespace) -> list[list[str]]:
     rate = format(plan.rate_estar, ".10g")
     args.planned = {"rate_Estar": float(rate), "G": plan.modulus,
                     "integrator": plan.integrator, "dt_factor": plan.dt_factor,
-                    "expected_seconds": plan.seconds}
+                    "adapt_tol": plan.adapt_tol, "expected_seconds": plan.seconds}
     return [
         ["rate", rate],
         ["integrator", plan.integrator],
         ["dt_factor", str(plan.dt_factor)],
-        # the implicit step's time step is in units of eta_s / G
-        ["modulus", format(plan.modulus, ".10g") if plan.integrator == "implicit" else "0"],
+        # the implicit and adaptive steps' (first) time step is in units of eta_s / G
+        ["modulus", format(plan.modulus, ".10g") if plan.integrator != "euler" else "0"],
+        ["adapt_tol", str(plan.adapt_tol)],
         ["strain_restart", format(plan.chunk_strain, ".10g")],
     ]
 
@@ -270,24 +271,54 @@ def _write_h5(args: argparse.Namespace, frame: pd.DataFrame, verdict: SteadyStat
 
 def run_shear(session: Session, args: argparse.Namespace,
               resumed: checkpoint.Checkpoint | None) -> None:
-    """Constant-rate shear in chunks until the stop rule or strain_max (see in.shear)."""
+    """Constant-rate shear in chunks until the stop rule or strain_max (see in.shear).
+
+    A fixed step runs a known number of steps per chunk; the adaptive step (integrator
+    adaptive) runs until the first sample at or past the chunk's end strain (in.shear's
+    ``strain_stop`` and its fix halt), its samples the steps that end on one."""
     outdir = Path(args.outdir)
     save = Checkpoints(session, args, resumed)
     session.file(args.input)
     rate = session.value("v_rate")
     dt = session.value("dt")
+    variables = {name: values[0] for name, *values in args.var if values}
+    adaptive = args.planned.get("integrator", variables.get("integrator")) == "adaptive"
     chunk = max(1, math.ceil(args.chunk_strain / (rate * dt) - 1e-9))
     nmax = math.ceil(args.strain_max / (rate * dt) - 1e-9)
     start, step0 = time.monotonic(), session.step
+    strain_done = 0.0
 
     def judge() -> tuple[pd.DataFrame, SteadyState]:
+        nonlocal strain_done
         frame = read_lammps_columns(outdir / checkpoint.SAMPLES, step_column="TimeStep")
+        # the adaptive step prints every step; its samples are those that end on one
+        frame = frame[frame["sample"] > 0.5].drop(columns="sample").reset_index(drop=True)
         stress = {c: frame[c].to_numpy() for c in ("sigma_xx", "sigma_yy", "sigma_zz",
                                                     "sigma_xy")}
-        verdict = _rule(args, frame["strain"].to_numpy(), stress, at_end=session.step >= nmax)
-        _progress(session, args, start, frame["strain"].iloc[-1], frame["sigma_xy"].iloc[-1],
-                  verdict, session.step - step0, nmax - session.step)
+        strain_done = float(frame["strain"].iloc[-1])
+        verdict = _rule(args, frame["strain"].to_numpy(), stress, at_end=finished())
+        if adaptive:
+            left = max(args.strain_max - strain_done, 0.0) / max(strain_done, 1e-300)
+            done = 1.0
+        else:
+            done, left = session.step - step0, nmax - session.step
+        _progress(session, args, start, strain_done, frame["sigma_xy"].iloc[-1], verdict,
+                  done, left)
         return frame, verdict
+
+    def finished() -> bool:
+        if adaptive:
+            return strain_done >= args.strain_max * (1 - 1e-9)
+        return session.step >= nmax
+
+    def run_chunk() -> None:
+        if adaptive:
+            # to the first sample at or past the chunk's end (in.shear's fix chunk_end)
+            session.set("strain_stop", format(min(strain_done + args.chunk_strain,
+                                                  args.strain_max), ".17g"))
+            session("run 1000000000")
+        else:
+            session(f"run {min(chunk, nmax - session.step)}")
 
     verdict = None
     if resumed:
@@ -297,10 +328,10 @@ def run_shear(session: Session, args: argparse.Namespace,
         # where the uninterrupted one did instead of running one chunk more
         frame, verdict = judge()
 
-    while verdict is None or not (verdict.stop or session.step >= nmax):
+    while verdict is None or not (verdict.stop or finished()):
         if session.step > step0:
             _reread(session, args)
-        session(f"run {min(chunk, nmax - session.step)}")
+        run_chunk()
         save()
         frame, verdict = judge()
     # the next rate starts from this end state, and its runtime estimate and choice of
@@ -313,6 +344,9 @@ def run_shear(session: Session, args: argparse.Namespace,
         _reread(session, args)
     session("run 0 post no")
     extra = {"dt": dt, "dt_stable_end": session.value("f_move[2]")}
+    if adaptive:
+        steps = frame["TimeStep"].to_numpy()
+        extra["steps_per_strain"] = float((steps[-1] - steps[0]) / max(strain_done, 1e-300))
     _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, extra)
 
 

@@ -37,6 +37,15 @@ SHEAR_PARTICLE_STEP_NEARFIELD = 2.1e-7
 #: The same for the implicit integrator, whose steps also store the contact stiffness and
 #: solve a linear system by CG: 3-4 Euler steps (bench/bench_integrator.out, N = 200).
 SHEAR_PARTICLE_STEP_IMPLICIT = 6.0e-7
+#: The same for the adaptive step (fix spg/overdamped adapt): two force evaluations and two
+#: CG solves a step, retried steps and null steps included (bench/bench_lowrate.out, N = 200).
+SHEAR_PARTICLE_STEP_ADAPTIVE = 2.5e-6
+#: Steps per strain unit of the adaptive step at eta_s gdot / G = x: ADAPT_A x^-ADAPT_B, at
+#: least 1 / strain_step_max (shear.adapt_tol 1e-3, N = 200: 1,550-1,870 at 1e-5, 4,900 at
+#: 1e-6, 11,200-13,100 at 1e-7, bench/bench_lowrate.out; the plastic events, resolved in
+#: time, set it at the low rates).
+ADAPT_STEPS_A = 13.0
+ADAPT_STEPS_B = 0.43
 #: One-core seconds per particle and relaxation iteration of a quasi-static run (0.9-1.6e-7).
 QS_PARTICLE_ITERATION = 1.2e-7
 #: Relaxation iterations per quasi-static step: A (G dt_stable)^-B at fphi = 1 and N = 200
@@ -56,10 +65,18 @@ def shear_time_step(scale: float, factor: float, strain_step_max: float,
     return min(factor * scale, strain_step_max / rate_estar)
 
 
+def adaptive_steps_per_strain(rate_g: float, strain_step_max: float) -> float:
+    """Expected steps per strain unit of the adaptive step at eta_s gdot / G = ``rate_g``."""
+    return max(1.0 / strain_step_max, ADAPT_STEPS_A * rate_g ** -ADAPT_STEPS_B)
+
+
 def shear_seconds(n_particles: int, strain: float, rate_estar: float, dt: float,
                   nearfield: bool, integrator: str = "euler") -> float:
-    """Expected one-core wall seconds of a shear run of ``strain`` strain units."""
+    """Expected one-core wall seconds of a shear run of ``strain`` strain units; for the
+    adaptive step ``dt`` is its mean step (:func:`adaptive_steps_per_strain`)."""
     steps = math.ceil(strain / (rate_estar * dt))
+    if integrator == "adaptive":
+        return START_SECONDS + steps * n_particles * SHEAR_PARTICLE_STEP_ADAPTIVE
     if integrator == "implicit":
         cost = SHEAR_PARTICLE_STEP_IMPLICIT
     else:
@@ -135,6 +152,10 @@ def shear_job_time_step(config: Mapping[str, Any], rate_estar: float, seed: int,
     rate's run ``previous`` or the packing of ``seed`` (its statics in ``modulus_file``);
     implicit, from the modulus G of ``modulus_file``."""
     shear = config["shear"]
+    if integrator == "adaptive":  # its mean step
+        modulus = json.loads(Path(modulus_file).read_text())["G"]
+        steps = adaptive_steps_per_strain(rate_estar / modulus, shear["strain_step_max"])
+        return 1.0 / (steps * rate_estar)
     if integrator == "implicit":
         modulus = json.loads(Path(modulus_file).read_text())["G"]
         return shear_time_step(1.0 / modulus, shear["dt_implicit"], shear["strain_step_max"],
@@ -156,13 +177,20 @@ def shear_integrator(config: Mapping[str, Any], law: str, nearfield: str, rate_e
                      seed: int, modulus_file: str | Path,
                      previous: str | Path | None = None) -> str:
     """The integrator of a shear run: ``shear.law_integrator`` (else ``shear.integrator``) of
-    its law, but forward Euler with a near-field drag (the implicit step refuses it) and where
+    its law, but forward Euler with a near-field drag (the implicit steps refuse it) and where
     the implicit step would not be IMPLICIT_MIN_STEP_RATIO times forward Euler's from the
-    run's start state (stiff laws far from jamming, where G dt is large for Euler too)."""
+    run's start state (stiff laws far from jamming, where G dt is large for Euler too). Where
+    the law's choice is adaptive, the run takes whichever of the three is expected cheapest
+    (the adaptive step costs more per step and wins at low rates)."""
     shear = config["shear"]
     chosen = shear["law_integrator"].get(law, shear["integrator"])
     if nearfield != "none" or chosen == "euler":
         return "euler"
+    if chosen == "adaptive":
+        cost = {name: shear_job_seconds(config, rate_estar, nearfield, seed, modulus_file,
+                                        previous, integrator=name)
+                for name in ("euler", "implicit", "adaptive")}
+        return min(cost, key=cost.get)
     steps = {name: shear_job_time_step(config, rate_estar, seed, modulus_file, previous, name)
              for name in ("euler", "implicit")}
     return "implicit" if steps["implicit"] >= IMPLICIT_MIN_STEP_RATIO * steps["euler"] else "euler"
@@ -199,8 +227,9 @@ class ShearPlan:
 
     rate_estar: float  #: applied rate eta_s gdot / E*
     modulus: float  #: G of the run's (law, phi), E*
-    integrator: str  #: euler or implicit
-    dt_factor: float  #: dt_safety (euler) or dt_implicit (implicit)
+    integrator: str  #: euler, implicit or adaptive
+    dt_factor: float  #: dt_safety (euler) or dt_implicit (implicit; adaptive: its first step)
+    adapt_tol: float  #: the adaptive step's tolerance (shear.adapt_tol; 0 for the others)
     chunk_strain: float  #: strain between checkpoints and stop-rule checks
     seconds: float  #: expected one-core seconds to strain_max
 
@@ -230,7 +259,8 @@ def shear_plan(config: Mapping[str, Any], law: str, nearfield: str, rate: float,
                                 integrator=chosen)
     return ShearPlan(
         rate_estar=rate_estar, modulus=modulus, integrator=chosen,
-        dt_factor=shear["dt_implicit"] if chosen == "implicit" else shear["dt_safety"],
+        dt_factor=shear["dt_implicit"] if chosen != "euler" else shear["dt_safety"],
+        adapt_tol=shear["adapt_tol"] if chosen == "adaptive" else 0.0,
         chunk_strain=chunk_strain(shear["strain_max"], seconds, shear["strain_restart"],
                                   config["jobs"]["checkpoint_minutes"]),
         seconds=seconds,

@@ -10,10 +10,11 @@ of today's main. Per (law, phi, seed): the relaxation and commit that made each 
 seconds of its LAMMPS loops (from its log: each "Loop time" times its "CPU use"; the loops
 are over 90% of a quasi-static job, and Snakemake's benchmark ``cpu_time`` samples the job
 and misses part of its time), its job's wall seconds (the benchmark's ``s``), its relaxation
-iterations (the HDF5 ``iterations``), and z = (candidate - baseline) / sqrt(err_b^2 + err_c^2) of sigma_y,
-N1_y and N2_y (``tables/quasistatic.csv``). Then the totals: the ratio of core-seconds and of
-iterations; per quantity sum z^2 against chi^2 with one degree of freedom per run (p) and the
-largest |z|; the stress drops (count per strain and mean size, from the tables); and the
+iterations (the HDF5 ``iterations``), and z = (candidate - baseline) /
+sqrt(err_b^2 + err_c^2) of sigma_y, N1_y and N2_y (``tables/quasistatic.csv``). Then the
+totals: the ratio of core-seconds and of iterations; per quantity sum z^2 against chi^2
+with one degree of freedom per run (p) and the largest |z|; the stress drops (count per
+strain and mean size, from the tables); and the
 acceptance of issue 19: at least 3x fewer core-seconds in all, p > 0.01
 for sigma_y and no |z| above 3.5. The packings must be the same files (compared by hash).
 """

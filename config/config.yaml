@@ -39,10 +39,18 @@ quasistatic:                 # zero-rate limit: the yield stress sigma_y of ever
 
 shear:
   rate_units: G              # rates below are eta_s*gdot/G, G from the statics
-  # the zero-rate end of each curve is the quasi-static run; half-decade steps below 1e-2
-  # and 1e-5 give the Herschel-Bulkley fits six points (fits.hb_rate_G_max); at 1e-5 the
-  # stress is 2.0-4.9 sigma_y, at 1e-4 3.6-15 (docs/campaign.md, "What it costs")
-  rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 1.0e-5]
+  # the zero-rate end of each curve is the quasi-static run; half decades down to where every
+  # (law, phi) has sigma <= 2 sigma_y (1e-6; 3e-7 for the stiff power laws, whose stress
+  # falls slowest), the low rates affordable with the adaptive step (integrator below;
+  # bench/bench_lowrate.out). The Herschel-Bulkley fits take every rate up to
+  # fits.hb_rate_G_max (docs/campaign.md, "What it costs")
+  rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5, 3.0e-6,
+          1.0e-6]
+  law_rates:
+    power3: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5, 3.0e-6,
+             1.0e-6, 3.0e-7]
+    power5: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5, 3.0e-6,
+             1.0e-6, 3.0e-7]
   strain_max: 5              # stop here at the latest (paper: 100) ...
   strain_steady_min: 2       # ... or once the steady window is this long and
   precision: 0.05            # the error of its mean is at most 5% of it
@@ -51,12 +59,14 @@ shear:
   strain_window: null        # null: window from the detected transient; 3: the last 3 strain units
   strain_sample: 0.02        # strain between two stress samples
   strain_restart: 0.5        # strain between checkpoints and stop-rule checks
-  integrator: euler          # forward Euler (docs/model.md#integrators), or implicit: linearly implicit Euler
-  law_integrator:            # per law, over `integrator`: the stiff laws, whose Euler step is
-    power5: implicit         # set by the stiffness of the contact network, not by accuracy
-    piecewise: implicit      # (bench/bench_integrator.out)
+  integrator: adaptive       # per run the cheapest expected of euler (forward Euler,
+                             # docs/model.md#integrators), implicit (linearly implicit Euler)
+                             # and adaptive (the error-controlled step): euler and implicit at
+                             # the high rates, adaptive at the low (analysis/runtime.py)
+  law_integrator: {}         # per law, over `integrator`
   dt_safety: 0.5             # euler: time step / stability bound of the contacts
   dt_implicit: 5             # implicit: G dt / eta_s, the time step in units of eta_s/G
+  adapt_tol: 1.0e-3          # adaptive: largest local error of a step, in units of R
   strain_step_max: 1.0e-3    # and at most this strain per step
   fphi: 0.01                 # hindered-settling factor of the far-field drag
   chain_rates: true          # each rate starts from the end of the next higher one

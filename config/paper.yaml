@@ -39,12 +39,13 @@ quasistatic:
   strain_restart: 0.1        # default 0.25
 
 shear:
-  # rates in units of G: every law and phi then approaches its yield stress alike; the
-  # quasi-static runs give the plateau, so the rates stop at 1e-5, where the stress is
-  # still 2-3 times sigma_y (docs/model.md#cost-and-the-approach-to-the-yield-stress) and
-  # the Herschel-Bulkley power law is resolved
+  # rates in units of G: every law and phi then approaches its yield stress alike, in half
+  # decades down to the paper's lowest, 1e-7, where the adaptive step (integrator below)
+  # costs about what a quasi-static run does (bench/bench_lowrate.out)
   rate_units: G
-  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]   # default 1e-1 ... 1e-4 in half decades
+  rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4,   # default to 1e-6
+          3.0e-5, 1.0e-5, 3.0e-6, 1.0e-6, 3.0e-7, 1.0e-7]
+  law_rates: {}              # default power3 and power5 to 3e-7: every law goes to 1e-7 here
   strain_max: 100            # default 5; the paper's strain, now the most a run may take
   strain_steady_min: 10      # default 2
   precision: 0.01            # default 0.05
@@ -52,12 +53,11 @@ shear:
   strain_window: null
   strain_sample: 0.05        # default 0.02
   strain_restart: 5.0        # default 0.5
-  integrator: euler          # forward Euler (docs/model.md#integrators), or implicit: linearly implicit Euler
-  law_integrator:            # per law, over `integrator` (bench/bench_integrator.out)
-    power5: implicit
-    piecewise: implicit
+  integrator: adaptive       # per run the cheapest expected of euler, implicit and adaptive
+  law_integrator: {}
   dt_safety: 0.5             # euler: time step / stability bound of the contacts
   dt_implicit: 5             # implicit: G dt / eta_s, the time step in units of eta_s/G
+  adapt_tol: 1.0e-3          # adaptive: largest local error of a step, in units of R
   strain_step_max: 1.0e-3
   fphi: 0.01
   chain_rates: true

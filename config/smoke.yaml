@@ -15,7 +15,7 @@ polydispersity: 0.2
 radius_distribution: uniform
 seeds: [1, 2]                # two seeds: the seed means and their errors are exercised
 
-laws: [power1.5, piecewise]  # default all four; Hertz (forward Euler) and the stiff law (implicit)
+laws: [power1.5, piecewise]  # default all four; Hertz and a stiff law
 phi: [0.75, 0.85]            # default 0.70 ... 0.85; the statics fits needing 3 or 4 phi fail
 
 packing:
@@ -43,7 +43,7 @@ quasistatic:
 
 shear:
   rate_units: G
-  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4]   # default in half decades; chained, as there
+  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]   # default in half decades to 1e-6; chained
   strain_max: 2              # default 5: most runs stop here, not by precision
   strain_steady_min: 0.5     # default 2
   precision: 0.05
@@ -51,10 +51,11 @@ shear:
   strain_window: null
   strain_sample: 0.02
   strain_restart: 0.5
-  integrator: euler
-  law_integrator: {piecewise: implicit}   # default also power5, not in this campaign
+  integrator: adaptive
+  law_integrator: {}
   dt_safety: 0.5
   dt_implicit: 5
+  adapt_tol: 1.0e-3
   strain_step_max: 1.0e-3
   fphi: 0.01
   chain_rates: true

@@ -69,8 +69,11 @@ enum { INTEGRATOR_EULER = 0, INTEGRATOR_IMPLICIT = 1 };
 FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), shear(0), fphi(0.01), eta(1.0), radius(-1.0), safety(0.5),
     bound(BOUND_LANCZOS), lanczos_iter(40), integrator(INTEGRATOR_EULER), cg_tol(1e-2),
-    cg_maxiter(1000), cg_iterations(0.0), cg_steps(0), cg_work(nullptr), cg_nmax(0),
-    bound_cache(0.0), bound_step(-1), mobility(0.0), dt(0.0), first_run(1),
+    cg_maxiter(1000), cg_tol_given(0), adapt_tol(0.0), dt_max(0.0), sample_every(0.0),
+    jacobian(JACOBIAN_FULL), error_norm(NORM_MAX), dt_next(0.0), time_run0(0.0), time_forces(0.0), on_sample(0),
+    last_error(0.0), steps_accepted(0), steps_rejected(0), steps_null(0), adapt_work(nullptr),
+    adapt_nmax(0), cg_iterations(0.0), cg_steps(0), cg_work(nullptr), cg_nmax(0),
+    bound_cache(0.0), bound_step(-1), radius_drag(1.0), mobility(0.0), dt(0.0), first_run(1),
     affine_check(1), affine_active(0), saved_build_once(0), lamda_hold(nullptr), nhold(0),
     maxhold(0), hold_step(-1), scalar_cache(0.0), scalar_step(-1), image_hold(nullptr),
     maximage(0), flip_step(-1)
@@ -81,9 +84,13 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
   next_reneighbor = -1;
   scalar_flag = 1;    // f_ID: the time step allowed by the stiffness bound
   // f_ID[1]: mean CG iterations per implicit step of this run; f_ID[2]: forward Euler's
-  // stability bound (safety 1) whatever the integrator, e.g. to choose between them
+  // stability bound (safety 1) whatever the integrator, e.g. to choose between them; the
+  // adaptive step's f_ID[3]: time elapsed in this run (fix deform's variable tilt follows
+  // it); [4]: 1 if this step ended on a multiple of 'sample'; [5]: the time of this step's
+  // forces (its end: the fix moves the box with the atoms); [6], [7], [8]: steps accepted, rejected (retried
+  // smaller) and null (a neighbor-list rebuild first) in this run
   vector_flag = 1;
-  size_vector = 2;
+  size_vector = 8;
   global_freq = 1;
   extscalar = 0;
   extvector = 0;
@@ -128,14 +135,40 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
       else if (b == "implicit") integrator = INTEGRATOR_IMPLICIT;
       else
         error->all(FLERR, "Fix spg/overdamped: integrator must be euler or implicit, got '{}'", b);
+    } else if (key == "adapt") {
+      adapt_tol = utils::numeric(FLERR, val, false, lmp);
+      if (!(adapt_tol >= 0.0))
+        error->all(FLERR, "Fix spg/overdamped: adapt must be >= 0 (0: a fixed step), got {}",
+                   adapt_tol);
+    } else if (key == "dtmax") {
+      dt_max = utils::numeric(FLERR, val, false, lmp);
+      if (!(dt_max >= 0.0))
+        error->all(FLERR, "Fix spg/overdamped: dtmax must be >= 0 (0: no bound), got {}", dt_max);
+    } else if (key == "sample") {
+      sample_every = utils::numeric(FLERR, val, false, lmp);
+      if (!(sample_every >= 0.0))
+        error->all(FLERR, "Fix spg/overdamped: sample must be >= 0 (0: none), got {}",
+                   sample_every);
+    } else if (key == "norm") {
+      const std::string b = val;
+      if (b == "max") error_norm = NORM_MAX;
+      else if (b == "rms") error_norm = NORM_RMS;
+      else error->all(FLERR, "Fix spg/overdamped: norm must be max or rms, got '{}'", b);
+    } else if (key == "jacobian") {
+      const std::string b = val;
+      if (b == "normal") jacobian = JACOBIAN_NORMAL;
+      else if (b == "full") jacobian = JACOBIAN_FULL;
+      else error->all(FLERR, "Fix spg/overdamped: jacobian must be normal or full, got '{}'", b);
     } else if (key == "tolerance") {
       cg_tol = utils::numeric(FLERR, val, false, lmp);
+      cg_tol_given = 1;
       if (!(cg_tol > 0.0 && cg_tol < 1.0))
         error->all(FLERR, "Fix spg/overdamped: tolerance must be in (0, 1), got {}", cg_tol);
     } else {
       error->all(FLERR,
                  "Fix spg/overdamped: unknown keyword '{}': expected shear, fphi, eta, radius, "
-                 "safety, bound, iterations, neigh, integrator or tolerance",
+                 "safety, bound, iterations, neigh, integrator, tolerance, adapt, dtmax, "
+                 "sample, norm or jacobian",
                  key);
     }
     iarg += 2;
@@ -145,6 +178,12 @@ FixSPGOverdamped::FixSPGOverdamped(LAMMPS *lmp, int narg, char **arg) :
   if (integrator == INTEGRATOR_EULER && safety > 1.0)
     error->all(FLERR, "Fix spg/overdamped: safety must be in (0, 1] with integrator euler "
                       "(the fraction of the stability bound), got {}", safety);
+  if (adapt_tol > 0.0 && integrator != INTEGRATOR_IMPLICIT)
+    error->all(FLERR, "Fix spg/overdamped: adapt needs integrator implicit (forward Euler's "
+                      "step is set by its stability bound)");
+  if (adapt_tol <= 0.0 && (dt_max > 0.0 || sample_every > 0.0))
+    error->all(FLERR, "Fix spg/overdamped: dtmax and sample belong to the adaptive step: "
+                      "give 'adapt <tolerance>' too");
   for (int k = 0; k < 6; k++) h_hold[k] = 0.0;
 }
 
@@ -155,6 +194,7 @@ FixSPGOverdamped::~FixSPGOverdamped()
   memory->destroy(lamda_hold);
   memory->destroy(image_hold);
   memory->destroy(cg_work);
+  memory->destroy(adapt_work);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -207,8 +247,8 @@ void FixSPGOverdamped::init()
                         "near-field drag of pair spg (ehd or mu > 0): use integrator euler");
   }
 
-  const double r = radius > 0.0 ? radius : mean_radius();
-  mobility = fphi / (6.0 * M_PI * r * eta);
+  radius_drag = radius > 0.0 ? radius : mean_radius();
+  mobility = fphi / (6.0 * M_PI * radius_drag * eta);
   dt = update->dt;
 }
 
@@ -253,7 +293,8 @@ void FixSPGOverdamped::setup_pre_exchange()
 }
 
 /* ----------------------------------------------------------------------
-   restart state: whether the velocities are those of a step of this fix.
+   restart state: whether the velocities are those of a step of this fix,
+   and the adaptive step's next proposed step (LAMMPS keeps the last one).
    A run resumed from a restart file then starts from the velocities the
    restart holds, the previous step's, as the uninterrupted run does: its
    first near-field drag is the one the uninterrupted run would compute.
@@ -262,16 +303,17 @@ void FixSPGOverdamped::setup_pre_exchange()
 void FixSPGOverdamped::write_restart(FILE *fp)
 {
   if (comm->me != 0) return;
-  const double list[1] = {static_cast<double>(first_run)};
+  const double list[2] = {static_cast<double>(first_run), dt_next};
   const int size = sizeof(list);
   fwrite(&size, sizeof(int), 1, fp);
-  fwrite(list, sizeof(double), 1, fp);
+  fwrite(list, sizeof(double), 2, fp);
 }
 
 void FixSPGOverdamped::restart(char *buf)
 {
   const auto *list = reinterpret_cast<const double *>(buf);
   first_run = static_cast<int>(list[0]);
+  dt_next = list[1];
 }
 
 /* ----------------------------------------------------------------------
@@ -329,6 +371,7 @@ void FixSPGOverdamped::setup(int /*vflag*/)
                    dtnew, safety);
   }
   dt = update->dt;
+  if (adapt_tol > 0.0) adaptive_setup();
   // the implicit step's velocities are its last solution, the start of its next one
   if (integrator == INTEGRATOR_EULER) set_velocities();
   if (shear) hold_box();
@@ -365,7 +408,8 @@ void FixSPGOverdamped::post_neighbor()
 
 void FixSPGOverdamped::store_hold()
 {
-  if (!shear || !affine_check) return;
+  // the adaptive step checks its trial positions against the lists (rebuild_need())
+  if (!(shear && affine_check) && !(adapt_tol > 0.0)) return;
   const int nlocal = atom->nlocal;
   if (nlocal > maxhold) {
     maxhold = atom->nmax;
@@ -396,6 +440,16 @@ void FixSPGOverdamped::store_hold()
 void FixSPGOverdamped::post_integrate()
 {
   if (!affine_active) return;
+  if (rebuild_need() >= neighbor->skin) next_reneighbor = update->ntimestep;
+}
+
+/* ----------------------------------------------------------------------
+   2 max|H (lamda - lamda_hold)| + |H H_hold^-1 - I|_F cutneighmax over all
+   processors, at the current positions and box
+------------------------------------------------------------------------- */
+
+double FixSPGOverdamped::rebuild_need()
+{
   double h[6];
   for (int k = 0; k < 6; k++) h[k] = domain->h[k];
   double lo[3];
@@ -435,7 +489,7 @@ void FixSPGOverdamped::post_integrate()
   const double local = 2.0 * std::sqrt(dmax2) + affine * neighbor->cutneighmax;
   double need;
   MPI_Allreduce(&local, &need, 1, MPI_DOUBLE, MPI_MAX, world);
-  if (need >= neighbor->skin) next_reneighbor = update->ntimestep;
+  return need;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -450,7 +504,7 @@ void FixSPGOverdamped::post_run()
 
 double FixSPGOverdamped::memory_usage()
 {
-  return (3.0 * maxhold + 21.0 * cg_nmax) * sizeof(double) + (double) maximage * sizeof(imageint);
+  return (3.0 * maxhold + 21.0 * cg_nmax + 18.0 * adapt_nmax) * sizeof(double) + (double) maximage * sizeof(imageint);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -460,6 +514,10 @@ void FixSPGOverdamped::initial_integrate(int /*vflag*/)
   // u = v_stream(x) + M f, then x += dt M f (the non-affine part; the affine
   // part follows the box in end_of_step()), in one pass over the atoms; the
   // implicit step replaces dt M f by its solution d
+  if (adapt_tol > 0.0) {
+    adaptive_step();    // moves the atoms and sets the velocities itself
+    return;
+  }
   const double *f = atom->f[0];
   if (integrator == INTEGRATOR_IMPLICIT) {
     if (atom->nmax > cg_nmax) {
@@ -700,6 +758,12 @@ double FixSPGOverdamped::euler_bound()
 double FixSPGOverdamped::compute_vector(int n)
 {
   if (n == 0) return cg_steps > 0 ? cg_iterations / static_cast<double>(cg_steps) : 0.0;
+  if (n == 2) return current_time() - time_run0;
+  if (n == 3) return on_sample;
+  if (n == 4) return time_forces;
+  if (n == 5) return static_cast<double>(steps_accepted);
+  if (n == 6) return static_cast<double>(steps_rejected);
+  if (n == 7) return static_cast<double>(steps_null);
   // once per time step, as f_ID
   if (bound_step != update->ntimestep) {
     bound_cache = euler_bound();

@@ -9,6 +9,9 @@
 
 namespace LAMMPS_NS {
 
+enum { JACOBIAN_NORMAL = 0, JACOBIAN_FULL = 1 };
+enum { NORM_MAX = 0, NORM_RMS = 1 };
+
 class FixSPGOverdamped : public Fix {
  public:
   FixSPGOverdamped(class LAMMPS *, int, char **);
@@ -52,12 +55,28 @@ class FixSPGOverdamped : public Fix {
   int integrator;      // INTEGRATOR_EULER or INTEGRATOR_IMPLICIT
   double cg_tol;       // implicit step: CG residual relative to the right-hand side
   int cg_maxiter;      // implicit step: CG iterations before it fails
+  int cg_tol_given;    // 1 if 'tolerance' was given (the adaptive step's default differs)
+  // adaptive implicit step (fix_spg_overdamped_adaptive.cpp)
+  double adapt_tol;    // largest local error per step, in units of the drag radius (0: fixed dt)
+  double dt_max;       // largest step in time units (0: no bound)
+  double sample_every; // steps end on the multiples of this time (0: anywhere)
+  int jacobian;        // JACOBIAN_NORMAL (K) or JACOBIAN_FULL (H, with the pre-stress term)
+  int error_norm;      // NORM_MAX (the largest error of an atom) or NORM_RMS (their rms)
+  double dt_next;      // the step the controller proposes next (restart state)
+  double time_run0;    // time at the setup of this run
+  double time_forces;  // the time of this step's forces (and stress): its end, or its start
+  int on_sample;       // 1 if this step ended on a multiple of sample_every
+  double last_error;   // error estimate of the last accepted step / adapt_tol
+  bigint steps_accepted, steps_rejected, steps_null;    // this run
+  double *adapt_work;  // F_n, M J D del, x_n, k1, a right-hand side, x (3 per atom each)
+  int adapt_nmax;
   double cg_iterations;    // implicit step: CG iterations summed over this run (f_ID[1])
   bigint cg_steps;         // and the steps that took them
   double *cg_work;         // implicit step: u, r, z, p, q (3 per atom) and P^-1 (6 per atom)
   int cg_nmax;
   double bound_cache;    // f_ID[2] of the current step
   bigint bound_step;
+  double radius_drag;  // R of the drag (the 'radius' keyword or the group's mean)
   double mobility;     // M = fphi / (6 pi R eta)
   double dt;
   int first_run;       // 1 until a run has set the velocities (kept in restart files)
@@ -83,6 +102,17 @@ class FixSPGOverdamped : public Fix {
 
   void set_velocities();
   void implicit_velocity(double *);
+  int cg_loop(double *u, double a, double target, bool full, bool adaptive);
+  void cg_breakdown(int iteration, const char *name, double value, bool finite);
+  void adaptive_setup();
+  void adaptive_step();
+  void null_step(double tn);
+  void adaptive_box(const double *tilts_from, double dstep, const double *xfrom);
+  void adaptive_shift(const double *dmat, double *w);
+  void adaptive_preconditioner(double a);
+  int adaptive_solve(const double *b, double a, double dtstep, const double *guess);
+  double rebuild_need();
+  double current_time() const;
   void store_hold();
   void stream_velocity(const double *, double *);
   void hold_box();

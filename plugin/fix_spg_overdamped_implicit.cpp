@@ -62,6 +62,25 @@
 using namespace LAMMPS_NS;
 
 /* ----------------------------------------------------------------------
+   inverse of the symmetric 3x3 block I + a B (B: xx yy zz yz xz xy), by cofactors
+------------------------------------------------------------------------- */
+
+static void block_inverse(const double *b, double a, double *w)
+{
+  const double xx = 1.0 + a * b[0], yy = 1.0 + a * b[1], zz = 1.0 + a * b[2];
+  const double yz = a * b[3], xz = a * b[4], xy = a * b[5];
+  const double cxx = yy * zz - yz * yz, cyy = xx * zz - xz * xz, czz = xx * yy - xy * xy;
+  const double cyz = xy * xz - xx * yz, cxz = xy * yz - yy * xz, cxy = xz * yz - zz * xy;
+  const double dinv = 1.0 / (xx * cxx + xy * cxy + xz * cxz);
+  w[0] = cxx * dinv;
+  w[1] = cyy * dinv;
+  w[2] = czz * dinv;
+  w[3] = cyz * dinv;
+  w[4] = cxz * dinv;
+  w[5] = cxy * dinv;
+}
+
+/* ----------------------------------------------------------------------
    u (3 nlocal values) solving (I + dt M K) u = M f on the atoms of the group;
    the others keep u = 0 (their rows and columns are left out)
 ------------------------------------------------------------------------- */
@@ -89,60 +108,12 @@ void FixSPGOverdamped::implicit_velocity(double *u)
   double *pinv = q + 3 * cg_nmax;
 
   // inverse of each diagonal block I + a K_ii (symmetric 3x3, by cofactors)
-  for (int i = 0; i < nlocal; i++) {
-    const double *b = pair->normal_block(i);
-    const double xx = 1.0 + a * b[0], yy = 1.0 + a * b[1], zz = 1.0 + a * b[2];
-    const double yz = a * b[3], xz = a * b[4], xy = a * b[5];
-    const double cxx = yy * zz - yz * yz, cyy = xx * zz - xz * xz, czz = xx * yy - xy * xy;
-    const double cyz = xy * xz - xx * yz, cxz = xy * yz - yy * xz, cxy = xz * yz - zz * xy;
-    const double dinv = 1.0 / (xx * cxx + xy * cxy + xz * cxz);
-    double *w = pinv + 6 * i;
-    w[0] = cxx * dinv;
-    w[1] = cyy * dinv;
-    w[2] = czz * dinv;
-    w[3] = cyz * dinv;
-    w[4] = cxz * dinv;
-    w[5] = cxy * dinv;
-  }
-  // u += alpha p, r -= alpha q, z_i = P_i^-1 r_i; returns (r.r, r.z) summed over this
-  // processor's atoms (two partial sums each: the additions do not wait on one another)
-  auto update_residual = [&](double alpha, const double *qv, double *dots) {
-    double rr0 = 0.0, rr1 = 0.0, rz0 = 0.0, rz1 = 0.0;
-    for (int i = 0; i < nlocal; i++) {
-      const double *w = pinv + 6 * i;
-      u[3 * i] += alpha * p[3 * i];
-      u[3 * i + 1] += alpha * p[3 * i + 1];
-      u[3 * i + 2] += alpha * p[3 * i + 2];
-      // in locals: stored and read back, r would stall on store forwarding
-      const double x0 = r[3 * i] - alpha * qv[3 * i];
-      const double x1 = r[3 * i + 1] - alpha * qv[3 * i + 1];
-      const double x2 = r[3 * i + 2] - alpha * qv[3 * i + 2];
-      const double y0 = w[0] * x0 + w[5] * x1 + w[4] * x2;
-      const double y1 = w[5] * x0 + w[1] * x1 + w[3] * x2;
-      const double y2 = w[4] * x0 + w[3] * x1 + w[2] * x2;
-      r[3 * i] = x0;
-      r[3 * i + 1] = x1;
-      r[3 * i + 2] = x2;
-      z[3 * i] = y0;
-      z[3 * i + 1] = y1;
-      z[3 * i + 2] = y2;
-      rr0 += x0 * x0 + x1 * x1;
-      rr1 += x2 * x2;
-      rz0 += x0 * y0 + x1 * y1;
-      rz1 += x2 * y2;
-    }
-    dots[0] = rr0 + rr1;
-    dots[1] = rz0 + rz1;
-  };
-  // atoms outside the group keep u = 0: their rows and columns are left out
+  for (int i = 0; i < nlocal; i++) block_inverse(pair->normal_block(i), a, pinv + 6 * i);
   const bool whole = group->count(igroup) == atom->natoms;
   auto restrict_to_group = [&](double *vec) {
     if (whole) return;
     for (int i = 0; i < nlocal; i++)
       if (!(mask[i] & groupbit)) vec[3 * i + 0] = vec[3 * i + 1] = vec[3 * i + 2] = 0.0;
-  };
-  auto sums = [&](double *local, double *global, int n) {
-    MPI_Allreduce(local, global, n, MPI_DOUBLE, MPI_SUM, world);
   };
 
   // u from the previous step's velocities: v - v_stream(x), v_stream = h_rate lamda + h_ratelo
@@ -186,52 +157,127 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     r[k] -= u[k] + mobility * q[k];
   }
   restrict_to_group(r);
-  sums(&bb_local, &bb, 1);
+  MPI_Allreduce(&bb_local, &bb, 1, MPI_DOUBLE, MPI_SUM, world);
+  if (!std::isfinite(bb)) cg_breakdown(0, "the right-hand side norm |M f|", std::sqrt(bb), false);
+  cg_loop(u, a, cg_tol * cg_tol * bb, false, false);
+}
+
+/* ----------------------------------------------------------------------
+   a breakdown of the fixed step's CG (global values only: error->all is
+   collective): 'value' is not finite or, where 'positive', not > 0;
+   'iteration' is the CG iteration that produced it (0: the initial residual)
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::cg_breakdown(int iteration, const char *name, double value,
+                                    bool finite)
+{
+  const std::string cause = finite
+      ? fmt::format("the matrix I + dt M K is not positive definite, which it is at any "
+                    "positive time step (dt = {:.6g}): use a positive time step or "
+                    "integrator euler", dt)
+      : fmt::format("NaN or inf in the positions, velocities or forces (a step before may "
+                    "have blown up), or dt M K overflows (dt = {:.6g}): check the state, "
+                    "lower the time step (shear.dt_implicit in the campaign) or use "
+                    "integrator euler", dt);
+  error->all(FLERR,
+             "Fix spg/overdamped: CG breakdown in the implicit step at step {}, CG "
+             "iteration {}: {} = {:.6g} is {}; {}",
+             update->ntimestep, iteration, name, value, finite ? "not positive" : "not finite",
+             cause);
+}
+
+/* ----------------------------------------------------------------------
+   preconditioned CG on (I + a J) u = b from the initial residual r (in
+   cg_work, beside u, z, p, q and the inverse blocks P^-1 already set), to
+   r.r <= target. J is K (full = false) or the full elastic Hessian H
+   (full = true), whose tangential pre-stress term can make I + a H
+   indefinite. Returns 0 on convergence; a breakdown or the iteration cap is
+   an error of the fixed step, and returns 1 from the adaptive one (which
+   retries a smaller step: I + a H is definite for a small enough a).
+------------------------------------------------------------------------- */
+
+int FixSPGOverdamped::cg_loop(double *u, double a, double target, bool full, bool adaptive)
+{
+  auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
+  const int nlocal = atom->nlocal;
+  const int n3 = 3 * nlocal;
+  const int *mask = atom->mask;
+  double *r = u + 3 * cg_nmax, *z = r + 3 * cg_nmax, *p = z + 3 * cg_nmax, *q = p + 3 * cg_nmax;
+  const double *pinv = q + 3 * cg_nmax;
+
+  // u += alpha p, r -= alpha q, z_i = P_i^-1 r_i; returns (r.r, r.z) summed over this
+  // processor's atoms (two partial sums each: the additions do not wait on one another)
+  auto update_residual = [&](double alpha, const double *qv, double *dots) {
+    double rr0 = 0.0, rr1 = 0.0, rz0 = 0.0, rz1 = 0.0;
+    for (int i = 0; i < nlocal; i++) {
+      const double *w = pinv + 6 * i;
+      u[3 * i] += alpha * p[3 * i];
+      u[3 * i + 1] += alpha * p[3 * i + 1];
+      u[3 * i + 2] += alpha * p[3 * i + 2];
+      // in locals: stored and read back, r would stall on store forwarding
+      const double x0 = r[3 * i] - alpha * qv[3 * i];
+      const double x1 = r[3 * i + 1] - alpha * qv[3 * i + 1];
+      const double x2 = r[3 * i + 2] - alpha * qv[3 * i + 2];
+      const double y0 = w[0] * x0 + w[5] * x1 + w[4] * x2;
+      const double y1 = w[5] * x0 + w[1] * x1 + w[3] * x2;
+      const double y2 = w[4] * x0 + w[3] * x1 + w[2] * x2;
+      r[3 * i] = x0;
+      r[3 * i + 1] = x1;
+      r[3 * i + 2] = x2;
+      z[3 * i] = y0;
+      z[3 * i + 1] = y1;
+      z[3 * i + 2] = y2;
+      rr0 += x0 * x0 + x1 * x1;
+      rr1 += x2 * x2;
+      rz0 += x0 * y0 + x1 * y1;
+      rz1 += x2 * y2;
+    }
+    dots[0] = rr0 + rr1;
+    dots[1] = rz0 + rz1;
+  };
+  // atoms outside the group keep u = 0: their rows and columns are left out
+  const bool whole = group->count(igroup) == atom->natoms;
+  auto restrict_to_group = [&](double *vec) {
+    if (whole) return;
+    for (int i = 0; i < nlocal; i++)
+      if (!(mask[i] & groupbit)) vec[3 * i + 0] = vec[3 * i + 1] = vec[3 * i + 2] = 0.0;
+  };
+  auto sums = [&](double *local, double *global, int n) {
+    MPI_Allreduce(local, global, n, MPI_DOUBLE, MPI_SUM, world);
+  };
+  // a failed check: the fixed step stops, the adaptive one retries smaller
+  auto bad = [&](int iteration, const char *name, double value, bool positive) {
+    const bool finite = std::isfinite(value);
+    if (finite && (!positive || value > 0.0)) return false;
+    if (!adaptive) cg_breakdown(iteration, name, value, finite);
+    return true;
+  };
+
   double local[2], global[2];
   for (int k = 0; k < n3; k++) p[k] = q[k] = 0.0;
   update_residual(0.0, q, local);    // z = P^-1 r and the dots alone
   sums(local, global, 2);
-  const double target = cg_tol * cg_tol * bb;
   double rr = global[0], rz = global[1];
-
-  // breakdown guards, on global values only (error->all is collective): 'value' must be
-  // finite and, where 'positive', > 0; 'iteration' is the CG iteration that produced it
-  // (0: the initial residual)
-  auto guard = [&](int iteration, const char *name, double value, bool positive) {
-    const bool finite = std::isfinite(value);
-    if (finite && (!positive || value > 0.0)) return;
-    const std::string cause = finite
-        ? fmt::format("the matrix I + dt M K is not positive definite, which it is at any "
-                      "positive time step (dt = {:.6g}): use a positive time step or "
-                      "integrator euler", dt)
-        : fmt::format("NaN or inf in the positions, velocities or forces (a step before may "
-                      "have blown up), or dt M K overflows (dt = {:.6g}): check the state, "
-                      "lower the time step (shear.dt_implicit in the campaign) or use "
-                      "integrator euler", dt);
-    error->all(FLERR,
-               "Fix spg/overdamped: CG breakdown in the implicit step at step {}, CG "
-               "iteration {}: {} = {:.6g} is {}; {}",
-               update->ntimestep, iteration, name, value, finite ? "not positive" : "not finite",
-               cause);
-  };
-  guard(0, "the right-hand side norm |M f|", std::sqrt(bb), false);
-  guard(0, "the residual norm |r|", std::sqrt(rr), false);
-  guard(0, "the preconditioned residual r^T P^-1 r", rz, false);
+  if (bad(0, "the residual norm |r|", std::sqrt(rr), false)) return 1;
+  if (bad(0, "the preconditioned residual r^T P^-1 r", rz, false)) return 1;
   for (int k = 0; k < n3; k++) p[k] = z[k];
 
   int it = 0;
   while (rr > target) {
-    // P is the diagonal blocks of I + dt M K: positive definite wherever the matrix is
-    guard(it, "the preconditioned residual r^T P^-1 r", rz, true);
-    if (it == cg_maxiter)
+    // P is positive definite: the diagonal blocks of I + dt M K, or of I + dt M sum |B|
+    if (bad(it, "the preconditioned residual r^T P^-1 r", rz, true)) return 1;
+    if (it == cg_maxiter) {
+      if (adaptive) return 1;
       error->all(FLERR,
                  "Fix spg/overdamped: the implicit step did not converge at step {}: residual "
-                 "{:.3g} of the right-hand side after {} CG iterations; lower the time step "
+                 "{:.3g} against the target {:.3g} after {} CG iterations; lower the time step "
                  "(shear.dt_implicit in the campaign) or use integrator euler",
-                 update->ntimestep, std::sqrt(rr / bb), it);
+                 update->ntimestep, std::sqrt(rr), std::sqrt(target), it);
+    }
     it++;
-    // q = (I + a K) p
-    pair->normal_stiffness_times(p, q);
+    // q = (I + a J) p
+    if (full) pair->elastic_hessian_times(p, q);
+    else pair->normal_stiffness_times(p, q);
     double pq0 = 0.0, pq1 = 0.0;
     for (int k = 0; k < n3; k += 3) {
       q[k] = p[k] + a * q[k];
@@ -247,19 +293,20 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     }
     double pq_local = pq0 + pq1, pq;
     sums(&pq_local, &pq, 1);
-    guard(it, "the curvature p^T (I + dt M K) p", pq, true);
+    if (bad(it, "the curvature p^T (I + dt M K) p", pq, true)) return 1;
     const double alpha = rz / pq;
-    guard(it, "the step length alpha", alpha, false);
+    if (bad(it, "the step length alpha", alpha, false)) return 1;
     update_residual(alpha, q, local);
     sums(local, global, 2);
     rr = global[0];
-    guard(it, "the residual norm |r|", std::sqrt(rr), false);
-    guard(it, "the preconditioned residual r^T P^-1 r", global[1], false);
+    if (bad(it, "the residual norm |r|", std::sqrt(rr), false)) return 1;
+    if (bad(it, "the preconditioned residual r^T P^-1 r", global[1], false)) return 1;
     const double beta = global[1] / rz;
-    guard(it, "the direction update beta", beta, false);
+    if (bad(it, "the direction update beta", beta, false)) return 1;
     rz = global[1];
     for (int k = 0; k < n3; k++) p[k] = z[k] + beta * p[k];
   }
   cg_iterations += it;
   cg_steps++;
+  return 0;
 }

@@ -64,7 +64,7 @@ class PairSPG : public Pair {
   void normal_stiffness_times(const double *v, double *w);
   // w = K (a v + D x) on the owned atoms, D x the displacements of a homogeneous deformation
   // (D a 3x3 matrix, row-major) from the positions of the stored contacts: relative
-  // displacements a (v_i - v_j) + D (x_i - x_j), images included
+  // displacements a (v_i - v_j) + D (x_i - x_j), images included; v = nullptr: K D x alone
   void normal_stiffness_affine(const double *v, double a, const double *dmat, double *w);
   // mean over the atoms with contacts (all processors) of tr K_ii = sum_j df/dh, from the
   // current positions (the stored contacts are left as they are)

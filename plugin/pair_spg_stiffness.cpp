@@ -299,6 +299,15 @@ void PairSPG::normal_stiffness_times(const double *v, double *w)
 
 void PairSPG::normal_stiffness_affine(const double *v, double a, const double *dmat, double *w)
 {
+  if (!v) {    // K D del alone
+    each_normal_block(
+        [dmat](int, int, const double *del, double *u) {
+          for (int k = 0; k < 3; k++)
+            u[k] = dmat[3 * k + 0] * del[0] + dmat[3 * k + 1] * del[1] + dmat[3 * k + 2] * del[2];
+        },
+        w);
+    return;
+  }
   const double *vv = with_ghost_values(v, kc_remote);
   each_normal_block(
       [vv, a, dmat](int i, int j, const double *del, double *u) {

@@ -44,7 +44,8 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 
   plugin.style = "fix";
   plugin.name = "spg/overdamped";
-  plugin.info = "overdamped forward-Euler integrator with far-field Stokes drag";
+  plugin.info = "overdamped integrator with far-field Stokes drag: forward Euler, linearly "
+                "implicit Euler, or error-controlled ROS2";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &spg_overdamped_creator;
   (*register_plugin)(&plugin, lmp);
 

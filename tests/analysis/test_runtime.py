@@ -76,6 +76,29 @@ def test_implicit_integrator_only_where_its_step_is_four_times_eulers(modulus_fi
     assert choose(config, "power5", "none", 1e-2, 2, modulus_file) == "euler"
 
 
+def test_adaptive_integrator_where_it_is_expected_cheapest(modulus_file):
+    """integrator adaptive: each run takes the cheapest expected of the three. G = 0.02, so
+    eta_s gdot / G = rate / 0.02. Per strain unit: euler 1 / (rate 25) steps, implicit
+    1 / (rate 250), adaptive ADAPT_A x^-ADAPT_B (at least 1 / strain_step_max = 1000)."""
+    config = {**CONFIG, "shear": {**CONFIG["shear"], "integrator": "adaptive",
+                                  "law_integrator": {}, "adapt_tol": 1e-3}}
+    choose = runtime.shear_integrator
+    # x = 1e-2: every step capped at 1000 per strain unit, the adaptive one dearest per step
+    assert choose(config, "power5", "none", 2e-4, 2, modulus_file) == "euler"
+    # x = 1e-7: implicit 2e6 steps per strain unit, adaptive about 13,300
+    assert choose(config, "power5", "none", 2e-9, 2, modulus_file) == "adaptive"
+    assert runtime.adaptive_steps_per_strain(1e-7, 1e-3) == pytest.approx(
+        runtime.ADAPT_STEPS_A * 1e7 ** runtime.ADAPT_STEPS_B)
+    assert runtime.adaptive_steps_per_strain(1e-2, 1e-3) == 1000.0
+    # no near-field drag with it
+    assert choose(config, "power5", "ehd", 2e-9, 2, modulus_file) == "euler"
+    # and its plan carries the tolerance and the first step's factor
+    plan = runtime.shear_plan({**config, "jobs": {"checkpoint_minutes": 10},
+                               "shear": {**config["shear"], "strain_restart": 0.5}},
+                              "power5", "none", 1e-7, "G", 2, modulus_file)
+    assert (plan.integrator, plan.adapt_tol, plan.dt_factor) == ("adaptive", 1e-3, 5.0)
+
+
 def test_missing_stability_names_the_file_and_the_remedy(tmp_path):
     old = tmp_path / "modulus.json"
     old.write_text(json.dumps({"G": 0.02, "seeds": [{"seed": 1}]}))

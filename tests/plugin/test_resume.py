@@ -10,7 +10,9 @@ velocities, kept in the restart file (fix spg/overdamped's restart state). Befor
 state was kept the resumed series differed by 4e-6 (EHD) and 2e-3 (mu) of the largest
 stress; the tolerance is 1e-12 of it, over the half strain unit after the resume. The
 implicit integrator (no near-field drag) starts each linear solve from the velocities of the
-step before, which the restart file holds too.
+step before, which the restart file holds too; the adaptive one, whose launcher ends each
+chunk on a sample, also needs the step it proposes next (the fix's restart state), and its
+steps vary before the first checkpoint.
 
 Damaged checkpoints (the newest truncated, every one emptied) are passed over before LAMMPS
 starts: the run resumes from the one before, or starts afresh, says so in its log, and
@@ -43,11 +45,16 @@ pytestmark = pytest.mark.slow
 
 INPUTS = repo_root() / "lammps_inputs"
 STRESSES = ["sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy", "sigma_xz", "sigma_yz"]
-NEARFIELD = {"ehd": "ehd yes", "mu": "mu 0.1", "implicit": ""}
+NEARFIELD = {"ehd": "ehd yes", "mu": "mu 0.1", "implicit": "", "adaptive": ""}
 #: The implicit runs' step, G dt / eta_s = 5 with this G (E*): dt = 10, about twice the
 #: stability bound of forward Euler in this packing, capped by a strain per step of 1e-2.
 IMPLICIT = ["--var", "integrator", "implicit", "--var", "dt_factor", "5",
             "--var", "modulus", "0.5", "--var", "strain_step_max", "1e-2"]
+#: The adaptive step from the same first step; its step size changes before the first
+#: checkpoint, and the step it proposes next is restart state.
+ADAPTIVE = ["--var", "integrator", "adaptive", "--var", "dt_factor", "5",
+            "--var", "modulus", "0.5", "--var", "strain_step_max", "1e-2",
+            "--var", "adapt_tol", "1e-3"]
 EULER = ["--var", "integrator", "euler", "--var", "dt_factor", "0.5", "--var", "modulus", "0",
          "--var", "strain_step_max", "2e-5"]
 CHUNK = 0.1  # strain between checkpoints
@@ -67,7 +74,8 @@ def command(datafile: Path, outdir: Path, nearfield: str, ranks: int) -> list[st
         "--var", "data_in", str(datafile), "--var", "law", "piecewise",
         "--var", "nearfield", NEARFIELD[nearfield], "--var", "ghost_velocity", "yes",
         "--var", "rate", "1e-3", "--var", "strain_sample", "0.002",
-        "--var", "strain_restart", str(CHUNK), *(IMPLICIT if nearfield == "implicit" else EULER),
+        "--var", "strain_restart", str(CHUNK),
+        *{"implicit": IMPLICIT, "adaptive": ADAPTIVE}.get(nearfield, EULER),
         "--var", "fphi", "0.01", "--var", "outdir", str(outdir),
     ]
 
@@ -136,7 +144,7 @@ def straight(start, tmp_path_factory):
 
 
 @pytest.mark.parametrize("ranks", [1, 2])
-@pytest.mark.parametrize("nearfield", ["ehd", "mu", "implicit"])
+@pytest.mark.parametrize("nearfield", ["ehd", "mu", "implicit", "adaptive"])
 def test_resumed_shear_run_repeats_the_uninterrupted_one(start, straight, tmp_path,
                                                              nearfield, ranks):
     outdir = tmp_path / "run"

@@ -233,3 +233,47 @@ def test_implicit_startup_curve_agrees_on_one_and_two_ranks(states, tmp_path, la
     np.testing.assert_array_equal(parallel[:, 0], serial[:, 0])
     difference = np.abs(parallel[:, 1] - serial[:, 1]).max()
     assert difference <= 1e-10 * np.abs(serial[:, 1]).max()
+
+
+def adaptive_curve(datafile, samples, law: str, modulus: float,
+                   tol: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """sigma_xy against the strain of each step's forces (the step's midpoint, f_ID[5]) over
+    the first STRAIN at RATE_G with the adaptive step at ``tol``; the steps it took."""
+    rate = RATE_G * modulus
+    lmp = open_lammps()
+    try:
+        setup(lmp, datafile, law)
+        lmp.commands_string(f"""
+            timestep {DT_IMPLICIT / modulus!r}
+            variable tilt_rate equal {rate!r}*ly
+            variable dtilt equal v_tilt_rate*f_move[3]
+            fix shear all deform 1 xy variable v_dtilt v_tilt_rate remap v flip yes
+            fix move all spg/overdamped shear yes fphi {FPHI} integrator implicit &
+                adapt {tol!r} dtmax {STRAIN_STEP_MAX / rate!r}
+            variable t equal time
+            fix curve all print 1 "$(f_move[5]:%.17g) $(v_sxy:%.17g)" file {samples} screen no
+            fix stop all halt 1 v_t >= {STRAIN / rate * (1 - 1e-12)!r} error continue message no
+            run 100000000 post no
+            """)
+        steps = int(lmp.extract_fix("move", 0, 1, 5))
+    finally:
+        lmp.close()
+    time, sxy = np.loadtxt(samples, unpack=True)
+    return time * rate, sxy, steps
+
+
+@pytest.mark.parametrize("begin", ["rest", "flowing"])
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_adaptive_startup_stress_follows_euler(states, reference, tmp_path, law, begin):
+    """The adaptive step at the campaign's tolerance (shear.adapt_tol) follows forward Euler's
+    start-up curve (a quarter of dt_safety, as above) to 1% of its largest stress, from rest
+    and from flow, in fewer steps than the fixed implicit step's 400."""
+    modulus, paths = states(law)
+    strain_ref, sxy_ref, _, _ = reference(law, begin)
+    strain, sxy, steps = adaptive_curve(paths[begin], tmp_path / "adaptive.txt", law, modulus,
+                                        SHEAR["adapt_tol"])
+    window = (strain_ref >= strain[0]) & (strain_ref <= strain[-1])
+    deviation = np.abs(np.interp(strain_ref[window], strain, sxy) - sxy_ref[window]).max()
+    assert deviation <= 0.01 * np.abs(sxy_ref).max(), (
+        f"off by {deviation / np.abs(sxy_ref).max():.4f} of the largest stress in {steps} steps")
+    assert steps < 400

@@ -28,7 +28,7 @@ quasistatic:
   strain_restart: 0.1
 shear:
   rate_units: G
-  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4]
+  rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]
   strain_max: 2
   strain_steady_min: 0.5
   precision: 0.05
@@ -36,10 +36,11 @@ shear:
   strain_window: null
   strain_sample: 0.02
   strain_restart: 0.5
-  integrator: euler
-  law_integrator: {piecewise: implicit}
+  integrator: adaptive
+  law_integrator: {}
   dt_safety: 0.5
   dt_implicit: 5
+  adapt_tol: 1.0e-3
   strain_step_max: 1.0e-3
   fphi: 0.01
   chain_rates: true

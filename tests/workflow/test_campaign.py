@@ -118,14 +118,14 @@ def _planned_rules(project: Path, campaign: Path, configfile: Path = TINY) -> di
     (lambda text: re.sub(r"threshold: \S+", "threshold: 0.6", text),
      {"aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
     # one more rate, below the others: its runs (12 series x seeds), then the tables on
-    (lambda text: text.replace("rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4]",
-                               "rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]"),
+    (lambda text: text.replace("rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]",
+                               "rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6]"),
      {"shear": 12, "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
     # one more phi, above the others: its compressions (from the packings at 0.85; laws x
     # seeds), statics, moduli, quasi-static runs and the shear runs of the plain series
     # (laws x rates x seeds; the near-field series keep their own phi), then the tables on
     (lambda text: text.replace("phi: [0.75, 0.85]", "phi: [0.75, 0.85, 0.9]"),
-     {"compress": 4, "statics": 4, "modulus": 2, "quasistatic": 4, "shear": 16,
+     {"compress": 4, "statics": 4, "modulus": 2, "quasistatic": 4, "shear": 20,
       "aggregate_statics": 1, "aggregate_quasistatic": 1, "aggregate_flow": 1,
       "fit_statics": 1, "fit_flow": 1, "figure": 7, "all": 1}),
 ], ids=["comment", "time-limit", "fits-key", "ordering-key", "new-rate", "new-phi"])
@@ -153,7 +153,7 @@ def _edited(path: Path, edit: Callable[[str], str]) -> Iterator[None]:
 #: every LAMMPS job of the tiny campaign and all that follows them (the packings' growth is
 #: Python, not LAMMPS)
 EVERY_LAMMPS_JOB = {
-    "compress": 8, "statics": 8, "modulus": 4, "quasistatic": 8, "shear": 48,
+    "compress": 8, "statics": 8, "modulus": 4, "quasistatic": 8, "shear": 60,
     "aggregate_statics": 1, "aggregate_quasistatic": 1, "aggregate_flow": 1,
     "fit_statics": 1, "fit_flow": 1, "figure": 7, "all": 1,
 }
@@ -162,7 +162,7 @@ EVERY_LAMMPS_JOB = {
 @pytest.mark.parametrize("part, expected", [
     # read by the shear runs only: every shear run, then the flow tables on
     ("lammps_inputs/in.shear",
-     {"shear": 48, "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
+     {"shear": 60, "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
     # read by the quasi-static runs only: them, then their tables and what holds their yield
     ("lammps_inputs/relax_step.lmp",
      {"quasistatic": 8, "aggregate_quasistatic": 1, "fit_flow": 1, "figure": 7, "all": 1}),
@@ -241,7 +241,7 @@ def test_an_interrupted_campaign_resumes_to_the_same_tables(project: Path, campa
                       snakefile=project, timeout=600)
     assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
     # no shear run's input exists yet: no input, param or resource function may open one
-    assert _planned_rules(project, tmp_path)["shear"] == 48
+    assert _planned_rules(project, tmp_path)["shear"] == 60
     stages = [
         ("a quasi-static checkpoint",
          lambda: any((results / "quasistatic").rglob("checkpoint.json"))),
@@ -264,8 +264,8 @@ def test_a_campaign_missing_two_rates_of_a_chain_resumes_to_the_same_tables(
         project: Path, campaign: Path, tmp_path: Path):
     """Two consecutive rates of one chain missing, as after an interruption before the tables
     (the case that stopped the dry run while params read the previous rate's series): the
-    dry run plans them, the rate below them (its start changed) and the tables on, and the
-    campaign ends with the same tables."""
+    dry run plans them, the rates below them (their starts changed) and the tables on, and
+    the campaign ends with the same tables."""
     work = tmp_path / "work"
     shutil.copytree(campaign, work, ignore=shutil.ignore_patterns("locks"))
     results = work / "results" / "tiny"
@@ -276,7 +276,7 @@ def test_a_campaign_missing_two_rates_of_a_chain_resumes_to_the_same_tables(
     for folder in ("tables", "figures"):
         shutil.rmtree(results / folder)
     assert _planned_rules(project, work) == {
-        "shear": 3, "aggregate_statics": 1, "aggregate_quasistatic": 1, "fit_statics": 1,
+        "shear": 4, "aggregate_statics": 1, "aggregate_quasistatic": 1, "fit_statics": 1,
         "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}
     result = snakemake("--cores", "2", "--configfile", str(TINY), cwd=work,
                        snakefile=project, timeout=600)
@@ -359,7 +359,9 @@ def test_quasistatic_runs_record_their_protocol(campaign: Path):
 
 def test_runtime_estimates_take_the_time_step_of_each_run(campaign: Path):
     """The estimate behind a shear run's time limit and checkpoints assumes the time step the
-    run then takes: from the stiffness of its start state (packing or previous rate)."""
+    run then takes: from the stiffness of its start state (packing or previous rate); for
+    the adaptive step, whose steps vary, its first step, and a mean step within 3x of the one
+    it took (the time limits are 3x the estimate: jobs.time_limit_factor)."""
     config = load_config(TINY)
     results = campaign / "results" / "tiny"
     rates = [format(r, ".6g") for r in sorted(config["shear"]["rates"], reverse=True)]
@@ -373,23 +375,33 @@ def test_runtime_estimates_take_the_time_step_of_each_run(campaign: Path):
         previous = None
         if i > 0:
             previous = h5.parents[2] / f"rate_G~{rates[i - 1]}" / h5.parent.name / "stress.h5"
-        # the plain piecewise runs take the implicit step (shear.law_integrator) where it
-        # is 4x Euler's at least, the others forward Euler
+        # each plain run takes the cheapest expected integrator (shear.integrator adaptive),
+        # the near-field runs forward Euler
         modulus = results / "statics" / f"law~{law}" / f"phi~{phi}" / "modulus.json"
         expected = runtime.shear_integrator(config, law, attrs["nearfield"],
                                             attrs["rate_Estar"], attrs["seed"], modulus, previous)
         assert attrs["integrator"] == expected, h5
-        if expected == "implicit":
-            assert (law, attrs["nearfield"]) == ("piecewise", "none"), h5
+        if expected != "euler":
+            assert attrs["nearfield"] == "none", h5
         taken.add(expected)
-        estimated = runtime.shear_job_time_step(
-            config, attrs["rate_Estar"], attrs["seed"], modulus, previous, attrs["integrator"])
-        # the same bound, Lanczos's top Ritz value plus its residual, of the same state (to
-        # 1e-6; the end state's was up to 30% off while it was taken after the checkpoint, whose
-        # write_restart rebuilds the ghosts under the neighbour lists)
-        assert attrs["dt"] == pytest.approx(estimated, rel=1e-4), h5
+        if expected == "adaptive":
+            first = runtime.shear_time_step(1.0 / attrs["G"], config["shear"]["dt_implicit"],
+                                            config["shear"]["strain_step_max"],
+                                            attrs["rate_Estar"])
+            assert attrs["dt"] == pytest.approx(first, rel=1e-9), h5
+            model = runtime.adaptive_steps_per_strain(attrs["rate_Estar"] / attrs["G"],
+                                                      config["shear"]["strain_step_max"])
+            assert 1 / 3 <= attrs["steps_per_strain"] / model <= 3, h5
+        else:
+            estimated = runtime.shear_job_time_step(
+                config, attrs["rate_Estar"], attrs["seed"], modulus, previous,
+                attrs["integrator"])
+            # the same bound, Lanczos's top Ritz value plus its residual, of the same state (to
+            # 1e-6; the end state's was up to 30% off while it was taken after the checkpoint,
+            # whose write_restart rebuilds the ghosts under the neighbour lists)
+            assert attrs["dt"] == pytest.approx(estimated, rel=1e-4), h5
         assert attrs["stop_rule"]["chunk_strain"] == config["shear"]["strain_restart"]
-    assert taken == {"euler", "implicit"}
+    assert taken == {"euler", "implicit", "adaptive"}
 
 
 def test_every_script_writes_its_log(campaign: Path):

@@ -127,10 +127,6 @@ BAD = {
                            ["relax", "'bfgs' is not one of", "fire", "cg", "overdamped"]),
     "unknown_integrator": (_set("shear", integrator="rk4"),
                            ["integrator", "'rk4' is not one of", "euler", "implicit"]),
-    "rates_for_a_law_not_run": (
-        _set("shear", law_rates={"power3": [1.0e-3]}),
-        ["shear.law_rates", "power3", "not in 'laws'"],
-    ),
     "implicit_step_too_large": (_set("shear", dt_implicit=50),
                                 ["dt_implicit", "50", "greater than the maximum of 10.0"]),
     "nearfield_phi_not_in_phi": (

@@ -28,14 +28,6 @@ def check_config(cfg):
             raise ValueError(
                 f"config key 'nearfield.{key}' has phi {extra} not in 'phi' {sorted(phis)}"
             )
-    sh = cfg["shear"]
-    # rates for a law not run are a mistake (a misspelt law?); an integrator per law is not:
-    # the default names the stiff laws, whether the campaign runs them or not
-    unknown = sorted(set(sh["law_rates"]) - set(cfg["laws"]))
-    if unknown:
-        raise ValueError(
-            f"config key 'shear.law_rates' names laws {unknown} not in 'laws' {cfg['laws']}"
-        )
     for section in ("shear", "quasistatic"):
         stop = cfg[section]
         if stop["strain_steady_min"] > stop["strain_max"]:
@@ -268,8 +260,10 @@ def shear_plan_config(law):
     runs it may change."""
     chosen = SHEAR["law_integrator"].get(law, SHEAR["integrator"])
     keys = ["strain_max", "strain_restart", "strain_step_max", "fphi", "dt_safety"]
-    if chosen == "implicit":
+    if chosen in ("implicit", "adaptive"):
         keys.append("dt_implicit")
+    if chosen == "adaptive":
+        keys.append("adapt_tol")
     return {
         "n_particles": config["n_particles"],
         "shear": {**{key: SHEAR[key] for key in keys}, "integrator": chosen,
@@ -368,7 +362,7 @@ def shear_mem_mb(wildcards, attempt):
 # a run's settings hold its own law's (shear_plan_config), so that a change reruns only the
 # runs of the laws it changes
 GRID_KEYS = {"shear": ("rates", "law_rates", "integrator", "law_integrator", "dt_safety",
-                       "dt_implicit")}
+                       "dt_implicit", "adapt_tol")}
 
 
 def provenance(*sections):

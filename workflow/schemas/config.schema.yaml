@@ -221,10 +221,16 @@ properties:
         uniqueItems: true
       law_rates:
         description: >
-          Rates per law (same units), replacing 'rates' for the laws listed: the soft
-          laws need far lower eta_s*gdot/E* to reach their yield plateau.
+          Rates per law (same units), replacing 'rates' for the laws listed: the laws whose
+          stress falls slowest need lower rates to come within 2 sigma_y of their yield
+          stress. Laws listed here that the campaign does not run are ignored. Default:
+          power3 and power5 on to 3e-7 (as in config/config.yaml).
         type: object
-        default: {}
+        default:
+          power3: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5,
+                   3.0e-6, 1.0e-6, 3.0e-7]
+          power5: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5,
+                   3.0e-6, 1.0e-6, 3.0e-7]
         additionalProperties: false
         patternProperties:
           "^(piecewise|power(([2-9]|[1-9][0-9]+)(\\.[0-9]*[1-9])?|1\\.[0-9]*[1-9]))$":
@@ -286,25 +292,26 @@ properties:
         description: >
           Time integrator of the shear runs (fix spg/overdamped): euler, forward Euler
           (the specified scheme, docs/model.md#integrators; its step is bound by the
-          stability of the stiffest contact modes), or implicit, linearly implicit Euler (its step is bound by accuracy;
-          no near-field drag). docs/plugin.md, "Integrators".
+          stability of the stiffest contact modes), implicit, linearly implicit Euler (its step is bound by accuracy;
+          no near-field drag), or adaptive, the error-controlled step (shear.adapt_tol;
+          no near-field drag), taken where it is expected cheapest of the three
+          (analysis/runtime.py, shear_integrator). docs/plugin.md, "Integrators".
         type: string
-        enum: [euler, implicit]
-        default: euler
+        enum: [euler, implicit, adaptive]
+        default: adaptive
       law_integrator:
         description: >
-          Integrator per law, replacing 'integrator' for the laws listed: the stiff laws,
-          whose Euler step is far below what their accuracy needs (bench/bench_integrator.out).
-          The near-field runs always use euler. Laws listed here that the campaign does not
-          run are ignored. Default: the stiff laws power5 and piecewise take the implicit step
+          Integrator per law, replacing 'integrator' for the laws listed (e.g. {power5:
+          implicit} keeps the fixed implicit step for it). The near-field runs always use
+          euler. Laws listed here that the campaign does not run are ignored. Default: none
           (as in config/config.yaml).
         type: object
-        default: {power5: implicit, piecewise: implicit}
+        default: {}
         additionalProperties: false
         patternProperties:
           "^(piecewise|power(([2-9]|[1-9][0-9]+)(\\.[0-9]*[1-9])?|1\\.[0-9]*[1-9]))$":
             type: string
-            enum: [euler, implicit]
+            enum: [euler, implicit, adaptive]
       dt_safety:
         description: >
           Integrator euler: the time step as a fraction of the stability bound 2 / (M
@@ -324,6 +331,16 @@ properties:
         exclusiveMinimum: 0.0
         maximum: 10.0
         default: 5
+      adapt_tol:
+        description: >
+          Integrator adaptive: the largest local error of a step, a displacement in units of
+          the mean radius R (docs/model.md#the-adaptive-step). The start-up stress of the
+          stiff laws is within 0.5% of forward Euler's at 1e-3
+          (tests/plugin/test_spg_implicit_startup.py).
+        type: number
+        exclusiveMinimum: 0.0
+        maximum: 1.0e-2
+        default: 1.0e-3
       strain_step_max:
         description: >
           Largest strain per time step: at high rates the time step is cut so that the
