@@ -77,6 +77,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from analysis.runtime import ADAPT_STEPS_B
+
 #: Iterations per quasi-static step grow like N^QS_ITERATION_EXPONENT (module docstring).
 QS_ITERATION_EXPONENT = 1.0 / 3.0
 #: Keys of a measured shear point.
@@ -192,9 +194,11 @@ def cost_table(runs: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         frame["loop_seconds"] * frame["procs"] / (frame["steps"] * frame["atoms"])
     )
     capped = _capped(frame)
+    # the adaptive step's dt is its first one, not a stiffness step
+    fixed = frame.get("integrator", pd.Series("euler", index=frame.index)) != "adaptive"
     rows = []
     for (law, phi), group in frame.groupby(["law", "phi"]):
-        free = group[~capped[group.index]]
+        free = group[~capped[group.index] & fixed[group.index]]
         rows.append(
             {
                 "law": law,
@@ -225,10 +229,16 @@ def shear_table(runs: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         phi), from :func:`cost_table`; the largest dt of the (law, phi) where every run was
         capped by the strain per step), core_s_per_particle_step (median over seeds),
         strain_transient, correlation_strain, rel_std2 (mean of r^2), rel_std (its square
-        root), strain_total (mean), n_strain_max (runs stopped by strain_max).
+        root), strain_total (mean), n_strain_max (runs stopped by strain_max), integrator
+        (that of the first seed's run), steps_per_strain (the adaptive step's, mean over
+        seeds; NaN for a fixed step).
     """
     runs = list(runs)
     frame = pd.DataFrame(runs)
+    if "integrator" not in frame:
+        frame["integrator"] = "euler"
+    if "steps_per_strain" not in frame:
+        frame["steps_per_strain"] = np.nan
     frame["core_s_per_particle_step"] = (
         frame["loop_seconds"] * frame["procs"] / (frame["steps"] * frame["atoms"])
     )
@@ -257,6 +267,8 @@ def shear_table(runs: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
                 "rel_std": math.sqrt(rel2),
                 "strain_total": float(group["strain_total"].mean()),
                 "n_strain_max": int((group["stop_reason"] == "strain_max").sum()),
+                "integrator": str(group["integrator"].iloc[0]),
+                "steps_per_strain": float(group["steps_per_strain"].mean()),
             }
         )
     return pd.DataFrame(rows)
@@ -375,6 +387,7 @@ def campaign_core_hours(
     config: Mapping[str, Any],
     moduli: Mapping[tuple[str, float], float],
     upper: bool = False,
+    adaptive_size_factor: float = 1.0,
 ) -> pd.DataFrame:
     """Core-hours of every shear run (law, nearfield, phi, rate) of a config, all seeds.
 
@@ -388,6 +401,12 @@ def campaign_core_hours(
         G per (law, phi) (the nearest phi is used), to convert rates in units of G.
     upper
         Every run to ``shear.strain_max`` instead of the stop-rule estimate.
+    adaptive_size_factor
+        Steps per strain unit of the adaptive step at the target's N over those at the
+        measured N (more particles, more plastic events at a time: measured at N = 9600 in
+        bench/bench_lowrate.out). A point whose nearest measured run took the adaptive step
+        takes its steps per strain unit, scaled by this and by (rate_G / measured
+        rate_G)^-ADAPT_STEPS_B (analysis.runtime).
 
     Returns
     -------
@@ -401,7 +420,10 @@ def campaign_core_hours(
     rows = []
     for law, nearfield, phi in flow_points(config):
         G = _modulus(moduli, law, phi)
+        lowest = config["nearfield"].get("lowest_rate", 0.0) if nearfield != "none" else 0.0
         for rate in shear.get("law_rates", {}).get(law, shear["rates"]):
+            if rate < lowest * (1 - 1e-9):
+                continue  # the near-field series stop at nearfield.lowest_rate
             rate_estar = rate * G if shear["rate_units"] == "G" else rate
             rate_G = rate if shear["rate_units"] == "G" else rate / G
             m = nearest_measured(measured, law, nearfield, phi, rate_G)
@@ -417,6 +439,10 @@ def campaign_core_hours(
                     transient_min=shear.get("strain_transient_min", 0.0),
                 )
             steps = strain / (rate_estar * dt)
+            if m["integrator"] == "adaptive":
+                per_strain = float(m["steps_per_strain"]) * adaptive_size_factor * (
+                    rate_G / float(m["rate_G"])) ** -ADAPT_STEPS_B
+                steps = strain * per_strain
             seconds = steps * n * float(m["core_s_per_particle_step"]) * seeds
             rows.append({
                 "law": law, "nearfield": nearfield, "phi": phi, "rate": rate,

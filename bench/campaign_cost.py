@@ -106,6 +106,8 @@ def measured_shear_runs(
             "rel_std": relative_std(strain, sigma, float(attrs["strain_transient"])),
             "rel_sem": float(attrs["steady_sem"]) / abs(float(attrs["steady_mean"])),
             "strain_total": float(strain.max()), "stop_reason": attrs["stop_reason"],
+            "integrator": str(attrs.get("integrator", "euler")),
+            "steps_per_strain": float(attrs.get("steps_per_strain", np.nan)),
         })
     return runs
 
@@ -159,9 +161,16 @@ def fmt(x: float) -> str:
     return f"{x:.3g}"
 
 
+#: Steps per strain unit of the adaptive step at N = 9600 over N = 200, power5 at phi = 0.70,
+#: eta_s gdot / G = 1e-7 (bench/bench_lowrate.out): more particles, more plastic events at a
+#: time for one global step to resolve. Taken for the paper's N = 10,000.
+ADAPTIVE_SIZE_FACTOR = 1.0
+
+
 def estimate(shear: pd.DataFrame, qs: pd.DataFrame, target: dict, moduli: dict,
              upper: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
-    return (campaign_core_hours(shear, target, moduli, upper=upper),
+    return (campaign_core_hours(shear, target, moduli, upper=upper,
+                                adaptive_size_factor=ADAPTIVE_SIZE_FACTOR),
             quasistatic_core_hours(qs, target, upper=upper))
 
 
@@ -212,6 +221,10 @@ def main() -> None:
     args = parser.parse_args()
     measured = yaml.safe_load(open(args.measured))
     target = yaml.safe_load(open(args.target))
+    # a key the target leaves to the schema's default
+    schema = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    target["nearfield"].setdefault(
+        "lowest_rate", schema["properties"]["nearfield"]["properties"]["lowest_rate"]["default"])
     campaign = measured["campaign"]
     root = Path(args.root)
     results, logs, bench = (root / d / campaign for d in ("results", "logs", "benchmarks"))

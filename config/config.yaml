@@ -40,15 +40,13 @@ quasistatic:                 # zero-rate limit: the yield stress sigma_y of ever
 shear:
   rate_units: G              # rates below are eta_s*gdot/G, G from the statics
   # the zero-rate end of each curve is the quasi-static run; half decades down to where every
-  # (law, phi) has sigma <= 2 sigma_y (1e-6; 3e-7 for the stiff power laws, whose stress
-  # falls slowest), the low rates affordable with the adaptive step (integrator below;
+  # (law, phi) has sigma <= 2 sigma_y (1e-6; 3e-7 for n = 5, whose stress falls slowest),
+  # the low rates affordable with the adaptive step (integrator below;
   # bench/bench_lowrate.out). The Herschel-Bulkley fits take every rate up to
   # fits.hb_rate_G_max (docs/campaign.md, "What it costs")
   rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5, 3.0e-6,
           1.0e-6]
   law_rates:
-    power3: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5, 3.0e-6,
-             1.0e-6, 3.0e-7]
     power5: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5, 3.0e-6,
              1.0e-6, 3.0e-7]
   strain_max: 5              # stop here at the latest (paper: 100) ...
@@ -76,6 +74,8 @@ nearfield:                   # Fig. 4: near-field drag on/off, piecewise law
   ehd_phi: [0.70, 0.80, 0.85]
   mu: [0.01, 0.1, 0.5]       # mu = 0 is the plain run
   mu_phi: [0.80]
+  lowest_rate: 1.0e-5        # the near-field series stop here (forward Euler: its cost per strain
+                             # unit grows as 1 / rate)
 
 ordering:
   threshold: 0.15            # layering score S(k_y)/N (disordered: ~3/N) above which a run is kept out of the fits

@@ -25,6 +25,7 @@ from analysis.cost import (
     where_the_hours_go,
 )
 from analysis.io import read_shear_log
+from analysis.runtime import ADAPT_STEPS_B
 from analysis.steady import steady_state
 
 C = 2.0 / (1000 * 200)  # core-s per particle-step of the synthetic runs
@@ -223,6 +224,22 @@ def test_campaign_core_hours_takes_the_time_step_of_the_nearest_rate():
     estimate = campaign_core_hours(measured, config, {("power1.5", 0.8): 0.05}, upper=True)
     steps = [1000 / (1e-3 * 0.05 * 4.0), 1000 / (1e-5 * 0.05 * 16.0)]
     assert estimate["steps"].tolist() == pytest.approx(steps)
+
+
+def test_campaign_core_hours_extrapolates_the_adaptive_steps_per_strain():
+    """A point whose nearest measured run took the adaptive step takes its steps per strain
+    unit, times the size factor and (rate_G / measured rate_G)^-ADAPT_STEPS_B; its first dt
+    is no stiffness step (dt_stiff comes from the fixed-step runs)."""
+    adaptive = _shear_run(rate_G=1e-6, dt=5.0e4) | {"integrator": "adaptive",
+                                                    "steps_per_strain": 5000.0}
+    measured = shear_table([_shear_run(rate_G=1e-4, dt=16.0), adaptive])
+    assert measured["dt_stiff"].tolist() == [16.0, 16.0]
+    config = _config(rates=[1e-4, 1e-7], strain_steady_min=0, strain_max=1000)
+    config["nearfield"]["ehd_phi"] = []
+    estimate = campaign_core_hours(measured, config, {("power1.5", 0.8): 0.05}, upper=True,
+                                   adaptive_size_factor=2.0)
+    slow = 1000 * 5000.0 * 2.0 * 10.0 ** ADAPT_STEPS_B
+    assert estimate["steps"].tolist() == pytest.approx([1000 / (1e-4 * 0.05 * 16.0), slow])
 
 
 def test_campaign_core_hours_precision_sets_the_strain():

@@ -29,12 +29,15 @@ def job_counts(output: str) -> dict[str, int]:
 def expected_shear_runs(config: dict) -> int:
     """Shear runs of a config, counted from its grid independently of the workflow."""
 
-    def n_rates(law: str) -> int:
-        return len(config["shear"].get("law_rates", {}).get(law, config["shear"]["rates"]))
+    def n_rates(law: str, lowest: float = 0.0) -> int:
+        rates = config["shear"].get("law_rates", {}).get(law, config["shear"]["rates"])
+        return sum(rate >= lowest for rate in rates)
 
     nf = config["nearfield"]
     runs = sum(n_rates(law) * len(config["phi"]) for law in config["laws"])
-    runs += n_rates(nf["law"]) * (len(nf["ehd_phi"]) + len(nf["mu"]) * len(nf["mu_phi"]))
+    # the near-field series stop at nearfield.lowest_rate (schema default 1e-5)
+    runs += n_rates(nf["law"], nf.get("lowest_rate", 1e-5)) * (
+        len(nf["ehd_phi"]) + len(nf["mu"]) * len(nf["mu_phi"]))
     return runs * len(config["seeds"])
 
 

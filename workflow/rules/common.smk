@@ -77,9 +77,13 @@ SEEDS = [str(s) for s in config["seeds"]]
 LAWS = list(config["laws"])
 
 
-def rates_for(law):
-    """The rates of a law, highest first (with chain_rates each starts from the previous one)."""
+def rates_for(law, nearfield="none"):
+    """The rates of a law, highest first (with chain_rates each starts from the previous one);
+    a near-field series stops at nearfield.lowest_rate (it runs forward Euler, whose cost per
+    strain unit grows as 1 / rate)."""
     rates = SHEAR["law_rates"].get(law, SHEAR["rates"])
+    if nearfield != "none":
+        rates = [r for r in rates if r >= config["nearfield"]["lowest_rate"] * (1 - 1e-9)]
     return [fmt(r) for r in sorted(rates, reverse=True)]
 
 
@@ -170,7 +174,7 @@ def flow_grid():
     return [
         dict(run, rate=rate, seed=seed)
         for run in runs
-        for rate in rates_for(run["law"])
+        for rate in rates_for(run["law"], run["nearfield"])
         for seed in SEEDS
     ]
 
@@ -235,7 +239,7 @@ def all_figures():
 
 def shear_start(wildcards):
     """The start configuration: the quiescent packing, or the end of the next higher rate."""
-    rates = rates_for(wildcards.law)
+    rates = rates_for(wildcards.law, wildcards.nearfield)
     i = rates.index(wildcards.rate)
     if SHEAR["chain_rates"] and i > 0:
         previous = RUN_DIR.format(**{**dict(wildcards), "rate": rates[i - 1]})

@@ -224,11 +224,9 @@ properties:
           Rates per law (same units), replacing 'rates' for the laws listed: the laws whose
           stress falls slowest need lower rates to come within 2 sigma_y of their yield
           stress. Laws listed here that the campaign does not run are ignored. Default:
-          power3 and power5 on to 3e-7 (as in config/config.yaml).
+          power5 on to 3e-7 (as in config/config.yaml).
         type: object
         default:
-          power3: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5,
-                   3.0e-6, 1.0e-6, 3.0e-7]
           power5: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5,
                    3.0e-6, 1.0e-6, 3.0e-7]
         additionalProperties: false
@@ -386,6 +384,15 @@ properties:
         type: array
         items: {type: number, exclusiveMinimum: 0.64, maximum: 0.95}
         uniqueItems: true
+      lowest_rate:
+        description: >
+          The near-field series take the rates of their law down to this one (units of
+          shear.rate_units): they run forward Euler (the implicit steps refuse the
+          velocity-dependent drag), whose cost per strain unit grows as 1 / rate (75-100 s a
+          run at 1e-6 and N = 200, against 20-30 s for the adaptive step of a plain run).
+        type: number
+        exclusiveMinimum: 0.0
+        default: 1.0e-5
   ordering:
     description: Detection of shear-induced layering, which keeps a run out of the fits.
     type: object
