@@ -440,16 +440,41 @@ def campaign_core_hours(
                 )
             steps = strain / (rate_estar * dt)
             if m["integrator"] == "adaptive":
-                per_strain = float(m["steps_per_strain"]) * adaptive_size_factor * (
-                    rate_G / float(m["rate_G"])) ** -ADAPT_STEPS_B
-                steps = strain * per_strain
+                steps = strain * _adaptive_per_strain(m, rate_G, adaptive_size_factor)
             seconds = steps * n * float(m["core_s_per_particle_step"]) * seeds
+            # a target that may take the adaptive step takes it where it is cheaper than the
+            # measured run's fixed step extrapolated (which grows as 1 / rate)
+            adaptive = _nearest_adaptive(measured, law, nearfield, phi, rate_G)
+            if (shear.get("integrator") == "adaptive" and nearfield == "none"
+                    and adaptive is not None and m["integrator"] != "adaptive"):
+                a_steps = strain * _adaptive_per_strain(adaptive, rate_G, adaptive_size_factor)
+                a_seconds = a_steps * n * float(adaptive["core_s_per_particle_step"]) * seeds
+                if a_seconds < seconds:
+                    steps, seconds = a_steps, a_seconds
             rows.append({
                 "law": law, "nearfield": nearfield, "phi": phi, "rate": rate,
                 "rate_G": rate_G, "rate_Estar": rate_estar, "strain": strain, "steps": steps,
                 "core_hours": seconds / 3600.0,
             })
     return pd.DataFrame(rows)
+
+
+def _adaptive_per_strain(row: Mapping[str, Any], rate_G: float, size_factor: float) -> float:
+    """Steps per strain unit of the adaptive step at ``rate_G``, from a measured adaptive row."""
+    return float(row["steps_per_strain"]) * size_factor * (
+        rate_G / float(row["rate_G"])) ** -ADAPT_STEPS_B
+
+
+def _nearest_adaptive(measured: pd.DataFrame, law: str, nearfield: str, phi: float,
+                      rate_G: float) -> pd.Series | None:
+    """The measured adaptive run of (law, nearfield, nearest phi) nearest to ``rate_G``."""
+    rows = measured[(measured["law"] == law) & (measured["nearfield"] == nearfield)
+                    & (measured["integrator"] == "adaptive")]
+    if not len(rows):
+        return None
+    rows = _nearest_phi(rows, phi)
+    logs = np.log10(rows["rate_G"].to_numpy(dtype=float))
+    return rows.iloc[int(np.argmin(np.abs(logs - math.log10(rate_G))))]
 
 
 def quasistatic_core_hours(

@@ -242,6 +242,28 @@ def test_campaign_core_hours_extrapolates_the_adaptive_steps_per_strain():
     assert estimate["steps"].tolist() == pytest.approx([1000 / (1e-4 * 0.05 * 16.0), slow])
 
 
+def test_campaign_core_hours_takes_the_adaptive_step_where_a_target_may_and_it_is_cheaper():
+    """A target with integrator adaptive at a rate whose nearest measured run took forward
+    Euler: the cheaper of Euler extrapolated (steps grow as 1 / rate) and the adaptive step
+    extrapolated from the nearest measured adaptive run."""
+    adaptive = _shear_run(rate_G=1e-5, dt=5.0e3) | {"integrator": "adaptive",
+                                                    "steps_per_strain": 2000.0}
+    measured = shear_table([_shear_run(rate_G=1e-6, dt=100.0), adaptive])
+    config = _config(rates=[1e-7], strain_steady_min=0, strain_max=1000, integrator="adaptive")
+    config["nearfield"]["ehd_phi"] = []
+    estimate = campaign_core_hours(measured, config, {("power1.5", 0.8): 0.05}, upper=True)
+    euler = 1000 / (1e-7 * 0.05 * 100.0)
+    adapted = 1000 * 2000.0 * 100.0 ** ADAPT_STEPS_B
+    assert adapted < euler
+    assert estimate["steps"].tolist() == pytest.approx([adapted])
+    # a target that keeps forward Euler keeps its extrapolation
+    fixed = campaign_core_hours(measured, _config(rates=[1e-7], strain_steady_min=0,
+                                                  strain_max=1000, integrator="euler")
+                                | {"nearfield": config["nearfield"]},
+                                {("power1.5", 0.8): 0.05}, upper=True)
+    assert fixed["steps"].tolist() == pytest.approx([euler])
+
+
 def test_campaign_core_hours_precision_sets_the_strain():
     measured = shear_table([_shear_run(transient=2.0, tau=1.0, rel_std=1.0)])
     config = _config(precision=0.02, strain_steady_min=1, strain_restart=5.0)
