@@ -117,10 +117,11 @@ def _planned_rules(project: Path, campaign: Path, configfile: Path = TINY) -> di
     # a key only the aggregation of the flow runs reads: it, and what follows it
     (lambda text: re.sub(r"threshold: \S+", "threshold: 0.6", text),
      {"aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
-    # one more rate, below the others: its runs (12 series x seeds), then the tables on
+    # one more rate, below the others and below nearfield.lowest_rate: the runs of the 4
+    # plain series x seeds (the near-field series stop at 1e-5), then the tables on
     (lambda text: text.replace("rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5]",
                                "rates: [1.0e-1, 1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6]"),
-     {"shear": 12, "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
+     {"shear": 8, "aggregate_flow": 1, "fit_flow": 1, "figure": 7, "all": 1}),
     # one more phi, above the others: its compressions (from the packings at 0.85; laws x
     # seeds), statics, moduli, quasi-static runs and the shear runs of the plain series
     # (laws x rates x seeds; the near-field series keep their own phi), then the tables on
