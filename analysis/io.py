@@ -1,4 +1,9 @@
-"""Reading and writing files: the only module of :mod:`analysis` that touches the file system.
+"""Reading and writing the project's file formats: the results' writers and readers.
+
+Others touch the file system for their own jobs: runtime.py and checkpoint.py read a run's
+modulus, previous run and manifest (checkpoint.py writes the manifest through here),
+codehash.py reads the sources, launcher.py writes the job log, progress.py the progress
+file and summary.py the report.
 
 Formats
 -------

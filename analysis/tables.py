@@ -40,8 +40,9 @@ Statistical choices (documented here once):
   where it exceeds 1 (:mod:`analysis.fits`); the master fits add a collapse scatter to every
   point's error instead, fitted so that chi2_red = 1 (``scatter``); runs flagged ``ordered``
   are left out, and so are rates with
-  rate_G = eta_s gdot / G above ``rate_G_max`` where one is given (at high rates the stress
-  saturates, the far-field drag acting on the non-affine motion only).
+  rate_G = eta_s gdot / G above ``rate_G_max`` where one is given, one for every quantity or
+  one per quantity (at high rates the stress saturates, the far-field drag acting on the
+  non-affine motion only; sigma's Herschel-Bulkley exponent holds near the yield only).
 - Yield values (``yield_source``): every curve gets a Herschel-Bulkley fit with its yield free
   (``"free"``); the curves whose near-field drag vanishes at zero rate (nearfield ``"none"``,
   ``"ehd"``, or sliding friction with mu = 0) also get one with the yield held at the
@@ -94,8 +95,8 @@ FLOW_QUANTITIES: tuple[str, ...] = ("sigma", "N1", "-N2")
 CURVE_KEYS: tuple[str, ...] = ("law", "nearfield", "mu", "phi")
 #: Isostatic contact number of frictionless spheres, Z_c of the ``Z_iso`` fit.
 Z_ISOSTATIC = 6.0
-#: Fewest points of a Herschel-Bulkley or master-curve fit (three parameters + 1); the same
-#: guard for fits with a held yield, so that the free and held fits see the same curves.
+#: Fewest points of a free Herschel-Bulkley or master-curve fit (three parameters + 1); a
+#: fit with its yield held has one parameter less and takes one point less.
 MIN_POINTS = 4
 #: Columns of quasistatic.csv (one row per law, phi, seed; zero-rate, athermal shear).
 QUASISTATIC_COLUMNS: tuple[str, ...] = (
@@ -500,33 +501,65 @@ def critical_phi(fits: pd.DataFrame, law: str) -> float:
 # --------------------------------------------------------------------------------------------
 
 
-def _curve_points(group: pd.DataFrame, quantity: str,
-                  rate_G_max: float | None = None) -> tuple[np.ndarray, ...]:
-    """(x, y, err) of the non-ordered, finite points of one curve with rate_G <= rate_G_max
-    (all rates for None), sorted by rate."""
+#: The rate window of the flow fits: the highest eta_s gdot / G fitted, one for every quantity
+#: or one per quantity of FLOW_QUANTITIES (a quantity left out, or None: every rate).
+RateWindow = float | Mapping[str, float] | None
+
+
+def window_of(rate_G_max: RateWindow, quantity: str) -> float | None:
+    """The highest rate_G of ``quantity``'s fits under ``rate_G_max`` (None: every rate)."""
+    if isinstance(rate_G_max, Mapping):
+        value = rate_G_max.get(quantity)
+        return None if value is None else float(value)
+    return None if rate_G_max is None else float(rate_G_max)
+
+
+def _curve_points(group: pd.DataFrame, quantity: str, rate_G_max: float | None = None,
+                  min_points: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(x, y, err, top) of the non-ordered, finite points of one curve with rate_G <=
+    rate_G_max (all rates for None), sorted by rate; if fewer than ``min_points`` lie there,
+    the ``min_points`` lowest rates instead. ``top``: the highest rate_G a fit of them
+    covers (the window, or the highest rate taken when widened; NaN: every rate)."""
     usable = group[~group["ordered"].astype(bool)].sort_values("rate_Estar")
-    if rate_G_max is not None:
-        usable = usable[~(usable["rate_G"].to_numpy(dtype=float) > rate_G_max)]
     x = usable["rate_Estar"].to_numpy(dtype=float)
     y = _quantity_values(usable, quantity)
     err = _quantity_values(usable, quantity, "_err")
     keep = np.isfinite(x) & np.isfinite(y) & (x > 0)
-    return x[keep], y[keep], err[keep]
+    top = np.nan
+    if rate_G_max is not None:
+        rate_g = usable["rate_G"].to_numpy(dtype=float)
+        inside = keep & ~(rate_g > rate_G_max)
+        top = float(rate_G_max)
+        if inside.sum() < min_points <= keep.sum():
+            # the window holds too few rates: the lowest min_points instead
+            inside = keep & (np.cumsum(keep) <= min_points)
+            top = float(rate_g[inside].max())
+        keep = inside
+    return x[keep], y[keep], err[keep], top
 
 
-def _check_rate_G_max(rate_G_max: float | None, frame: pd.DataFrame, what: str) -> None:
+def _check_rate_G_max(rate_G_max: RateWindow, frame: pd.DataFrame, what: str) -> None:
     if rate_G_max is None:
         return
-    if not (np.isfinite(rate_G_max) and rate_G_max > 0):
+    if isinstance(rate_G_max, Mapping):
+        unknown = set(rate_G_max) - set(FLOW_QUANTITIES)
+        if unknown:
+            raise ValueError(f"rate_G_max: unknown quantities {sorted(unknown)}; allowed: "
+                             f"{', '.join(FLOW_QUANTITIES)}")
+        for quantity, value in rate_G_max.items():
+            if value is not None and not (np.isfinite(value) and value > 0):
+                raise ValueError(f"rate_G_max[{quantity!r}]={value!r}: must be positive and "
+                                 "finite, or None")
+    elif not (np.isfinite(rate_G_max) and rate_G_max > 0):
         raise ValueError(f"rate_G_max={rate_G_max!r}: must be positive and finite, or None")
     require_columns(frame, ("rate_G",), what)
 
 
-def _n_rate_cut(group: pd.DataFrame, rate_G_max: float | None) -> int:
-    """Rates of a curve above rate_G_max (left out of its fits)."""
-    if rate_G_max is None:
+def _n_rate_cut(group: pd.DataFrame, top: float) -> int:
+    """Rates of a curve above ``top`` (left out of its fits; NaN: none)."""
+    if not np.isfinite(top):
         return 0
-    return int(np.sum(group["rate_G"].to_numpy(dtype=float) > rate_G_max))
+    return int(np.sum(group["rate_G"].to_numpy(dtype=float) > top))
 
 
 def _all_positive(err: np.ndarray) -> bool:
@@ -581,7 +614,7 @@ def _held_fit(x: np.ndarray, y: np.ndarray, err: np.ndarray, held: pd.Series | N
 def fits_hb(
     flow_mean: pd.DataFrame,
     quasistatic_mean: pd.DataFrame | None = None,
-    rate_G_max: float | None = None,
+    rate_G_max: RateWindow = None,
     min_points: int = MIN_POINTS,
 ) -> pd.DataFrame:
     """Herschel-Bulkley fits q = yield + k (eta_s gdot / E*)^m of each flow curve.
@@ -589,7 +622,9 @@ def fits_hb(
     Per (law, nearfield, mu, phi) and quantity q in sigma, N1, -N2, fitted to the seed means
     over rate_Estar, weighted by ``<q>_err`` (unweighted if any is missing; the intervals
     widened by the Birge ratio sqrt(chi2_red) where it exceeds 1), leaving out rates
-    where a seed ordered and rates with rate_G = eta_s gdot / G above ``rate_G_max``:
+    where a seed ordered and rates with rate_G = eta_s gdot / G above the quantity's
+    ``rate_G_max`` (a curve with fewer than ``min_points`` rates there takes its
+    ``min_points`` lowest, for the free and held fits alike):
 
     - ``yield_source="free"``: yield, k and m free (every curve);
     - ``yield_source="quasistatic"`` (only with ``quasistatic_mean``, and only for curves
@@ -611,7 +646,8 @@ def fits_hb(
     quasistatic_mean
         :func:`quasistatic_mean`, or None for free fits only.
     rate_G_max
-        Largest eta_s gdot / G fitted; None keeps every rate.
+        Largest eta_s gdot / G fitted, one for all quantities or a mapping per quantity
+        (:data:`RateWindow`); None keeps every rate.
     min_points
         Fewest usable points of a fit (free and held alike).
 
@@ -620,7 +656,8 @@ def fits_hb(
     pandas.DataFrame
         law, nearfield, mu, phi, quantity, yield_source, yield, yield_lo, yield_hi, k, k_lo,
         k_hi, m, m_lo, m_hi, n_points, n_ordered (rates left out as ordered), n_rate_cut
-        (rates left out above rate_G_max), rate_G_max (NaN: none), chi2_red, weighted, reason,
+        (rates left out above the window), rate_G_max (the window's top, widened where it
+        held too few rates; NaN: none), chi2_red, weighted, reason,
         yield_stderr, k_stderr, m_stderr. Units: yield in E*, k in E* (eta_s/E*)^m. Rows sorted
         by curve and quantity, the free fit first.
     """
@@ -632,14 +669,15 @@ def fits_hb(
     rows = []
     for key, group in flow_mean.groupby(list(CURVE_KEYS), sort=True):
         curve = dict(zip(CURVE_KEYS, key, strict=True))
-        counts = {"n_ordered": int(group["ordered"].astype(bool).sum()),
-                  "n_rate_cut": _n_rate_cut(group, rate_G_max),
-                  "rate_G_max": np.nan if rate_G_max is None else float(rate_G_max)}
+        n_ordered = int(group["ordered"].astype(bool).sum())
         held = lookup.get((str(curve["law"]), float(_phi_key(curve["phi"]))))
         anchored = quasistatic_mean is not None and zero_rate_limit_applies(
             str(curve["nearfield"]), float(curve["mu"]))
         for quantity in FLOW_QUANTITIES:
-            x, y, err = _curve_points(group, quantity, rate_G_max)
+            x, y, err, top = _curve_points(group, quantity, window_of(rate_G_max, quantity),
+                                           min_points)
+            counts = {"n_ordered": n_ordered, "n_rate_cut": _n_rate_cut(group, top),
+                      "rate_G_max": top}
             result = None
             reason = ""
             try:
@@ -833,7 +871,7 @@ def fits_master(
     fits_hb: pd.DataFrame,
     statics: pd.DataFrame,
     quasistatic_mean: pd.DataFrame | None = None,
-    rate_G_max: float | None = None,
+    rate_G_max: RateWindow = None,
     min_points: int = MIN_POINTS,
     scatter: str | None = MASTER_SCATTER,
 ) -> pd.DataFrame:
@@ -855,7 +893,7 @@ def fits_master(
     :func:`analysis.fits.fit_master_curve`): the curves of different phi scatter about one
     another far beyond their errors, and weighted by y_err alone the fit follows the few
     most precise points; ordered ones and those with
-    rate_G = eta_s gdot / G above ``rate_G_max`` are left out.
+    rate_G = eta_s gdot / G above the quantity's ``rate_G_max`` are left out.
 
     Parameters
     ----------
@@ -864,7 +902,8 @@ def fits_master(
     quasistatic_mean
         :func:`quasistatic_mean`, or None (then every curve is normalised by its free fit).
     rate_G_max
-        Largest eta_s gdot / G fitted; None keeps every rate.
+        Largest eta_s gdot / G fitted, one for all quantities or a mapping per quantity
+        (:data:`RateWindow`); None keeps every rate.
     min_points
         Fewest usable points of a fit.
     scatter
@@ -895,9 +934,10 @@ def fits_master(
             y = group["y"].to_numpy(dtype=float)
             err = group["y_err"].to_numpy(dtype=float)
             keep = np.isfinite(x) & np.isfinite(y) & (x > 0)
+            window = window_of(rate_G_max, quantity)
             fast = np.zeros(len(group), dtype=bool)
-            if rate_G_max is not None:
-                fast = group["rate_G"].to_numpy(dtype=float) > rate_G_max
+            if window is not None:
+                fast = group["rate_G"].to_numpy(dtype=float) > window
             used = keep & ~fast
             x, y, err = x[used], y[used], err[used]
             offset, offset_err = (1.0, None) if quantity == "sigma" else (None, None)
@@ -931,7 +971,7 @@ def fits_master(
             row |= record
             row["n_phi"] = int(np.unique(group["phi"].to_numpy()[used]).size)
             row["n_rate_cut"] = int(np.sum(fast))
-            row["rate_G_max"] = np.nan if rate_G_max is None else float(rate_G_max)
+            row["rate_G_max"] = np.nan if window is None else window
             rows.append(row)
     columns = [*keys, "scaling", "quantity", "yield_source"]
     for name in _PARAMS_FLOW:

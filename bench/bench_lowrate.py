@@ -22,7 +22,10 @@ of the default campaign (N = 200):
    hundredths of a strain unit: their cost per strain unit, not their stress;
 3. the quasi-static stage's cost per strain unit on the same packing: CPU seconds of the
    campaign run's LAMMPS loops (its log) over the strain it reached;
-4. at N = 9600 (the start state replicated 4 x 4 x 3, power5 at 0.70 only): adaptive (over
+4. the adaptive step a decade lower, at 1e-8 (its cost only, over 0.5 strain units), and by
+   rate its steps per strain unit, rejected tries (a fraction of the accepted steps) and CG
+   iterations per linear solve: which part of its cost keeps growing as the rate falls;
+5. at N = 9600 (the start state replicated 4 x 4 x 3, power5 at 0.70 only): adaptive (over
    0.02 strain units) and implicit (0.005) at 1e-7, core-seconds per strain unit.
 
 Equivalence at 1e-5 and 1e-6 (adaptive against the best fixed step with a steady mean):
@@ -60,6 +63,10 @@ START_STRAIN = 1.5
 #: strain of the long runs (a steady mean) per rate, and of the short ones (cost only)
 LONG_STRAIN = {1e-5: 3.0, 1e-6: 2.0, 1e-7: 1.0}
 SHORT_STRAIN = 0.02
+#: a decade below the lowest rate, the adaptive step alone (its cost only, over LOWEST_STRAIN):
+#: where its cost per strain unit goes as the rate falls further
+LOWEST_RATE_G = 1e-8
+LOWEST_STRAIN = 0.5
 #: N = 9600 at 1e-7: the adaptive step over LARGE_STRAIN (its first 0.005 strain units are
 #: the transient from the 1e-5 start), the implicit one over a quarter of SHORT_STRAIN
 LARGE_STRAIN = 0.02
@@ -77,6 +84,8 @@ class Run:
     seconds: float  # CPU seconds
     steps: int
     stress: np.ndarray | None  # (samples, 3): sigma_xy, N1, N2 in units of G
+    rejected: int = 0  # the adaptive step's rejected tries
+    cg_per_solve: float = float("nan")  # CG iterations per linear solve (implicit, adaptive)
 
     @property
     def per_strain(self) -> float:
@@ -195,6 +204,8 @@ def shear_run(name: str, law: str, data: Path, modulus: float, rate_g: float, st
         seconds = time.process_time() - start
         steps = int(lmp.get_thermo("step"))
         done = lmp.get_thermo("time") * rate
+        cg_per_solve = lmp.extract_fix("move", 0, 1, 0) if integrator != "euler" else np.nan
+        rejected = int(lmp.extract_fix("move", 0, 1, 6)) if integrator == "adaptive" else 0
         if write is not None:
             lmp.command(f"write_data {write}")
     finally:
@@ -203,7 +214,7 @@ def shear_run(name: str, law: str, data: Path, modulus: float, rate_g: float, st
     if long:
         rows = np.loadtxt(samples, ndmin=2)
         stress = rows[rows[:, 0] > 0.5, 1:] / modulus
-    return Run(name, rate_g, done, seconds, steps, stress)
+    return Run(name, rate_g, done, seconds, steps, stress, rejected, cg_per_solve)
 
 
 def quasistatic_per_strain(files: dict[str, Path]) -> float:
@@ -277,6 +288,17 @@ def main() -> None:
             print(f"  {rate_g:.0e}: adaptive against {best.name} (|difference| / (3% + 2 "
                   f"combined errors): " + ", ".join(f"{u:.2f}" for u in used) + ") "
                   + ("EQUIVALENT" if ok else "DIFFERS"))
+        runs["adaptive", LOWEST_RATE_G] = shear_run("adaptive", law, start, modulus,
+                                                    LOWEST_RATE_G, LOWEST_STRAIN, out,
+                                                    long=False)
+        print("  the adaptive step by rate (its runs above; 1e-8 over "
+              f"{LOWEST_STRAIN} strain units):")
+        print("     rate   steps/strain   rejected   CG/solve   s/strain")
+        for rate_g in (*RATES_G, LOWEST_RATE_G):
+            run = runs["adaptive", rate_g]
+            print(f"  {rate_g:7.0e}   {run.steps / run.strain:12.0f}   "
+                  f"{run.rejected / max(run.steps, 1):8.1%}   {run.cg_per_solve:8.1f}   "
+                  f"{run.per_strain:8.3g}")
         qs = quasistatic_per_strain(files)
         best7 = min(runs["euler", 1e-7].per_strain, runs["implicit", 1e-7].per_strain)
         ad5, ad7 = runs["adaptive", 1e-5].per_strain, runs["adaptive", 1e-7].per_strain

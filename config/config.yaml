@@ -39,16 +39,17 @@ quasistatic:                 # zero-rate limit: the yield stress sigma_y of ever
 
 shear:
   rate_units: G              # rates below are eta_s*gdot/G, G from the statics
-  # the zero-rate end of each curve is the quasi-static run; half decades down to where every
-  # (law, phi) has sigma <= 2 sigma_y (1e-6; 3e-7 for n = 5, whose stress falls slowest),
-  # the low rates affordable with the adaptive step (integrator below;
-  # bench/bench_lowrate.out). The Herschel-Bulkley fits take every rate up to
+  # the zero-rate end of each curve is the quasi-static run; half decades down to 3e-7, where
+  # every power law is within 1.15 sigma_y and its free Herschel-Bulkley yield agrees with
+  # the quasi-static one, the low rates affordable with the adaptive step (integrator below;
+  # bench/bench_lowrate.out); the piecewise law to 1e-6 (within 1.6 sigma_y there, its
+  # free yields agree), for the time. The Herschel-Bulkley fits take the rates up to
   # fits.hb_rate_G_max (docs/campaign.md, "What it costs")
   rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5, 3.0e-6,
-          1.0e-6]
+          1.0e-6, 3.0e-7]
   law_rates:
-    power5: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5, 3.0e-6,
-             1.0e-6, 3.0e-7]
+    piecewise: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5,
+                3.0e-6, 1.0e-6]
   strain_max: 5              # stop here at the latest (paper: 100) ...
   strain_steady_min: 2       # ... or once the steady window is this long and
   precision: 0.05            # the error of its mean is at most 5% of it
@@ -81,8 +82,10 @@ ordering:
   threshold: 0.15            # layering score S(k_y)/N (disordered: ~3/N) above which a run is kept out of the fits
 
 fits:
-  hb_rate_G_max: 1.0e-2      # highest eta_s*gdot/G of the HB and master-curve fits: above
-                             # it the stress saturates (the drag acts on the non-affine motion)
+  hb_rate_G_max:             # highest eta_s*gdot/G of the HB and master-curve fits: above
+    sigma: 1.0e-4            # it the stress saturates (the drag acts on the non-affine
+    N1: 1.0e-2               # motion); sigma's HB exponent holds near the yield only, the
+    -N2: 1.0e-2              # normal stresses are too noisy there for their exponents
 
 jobs:                          # how long jobs are cut and limited (analysis/runtime.py)
   checkpoint_minutes: 10       # a checkpoint at least every 10 expected one-core minutes

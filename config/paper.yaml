@@ -43,9 +43,9 @@ shear:
   # decades down to the paper's lowest, 1e-7, where the adaptive step (integrator below)
   # costs about what a quasi-static run does (bench/bench_lowrate.out)
   rate_units: G
-  rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4,   # default to 1e-6
+  rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4,   # default to 3e-7
           3.0e-5, 1.0e-5, 3.0e-6, 1.0e-6, 3.0e-7, 1.0e-7]
-  law_rates: {}              # default power5 to 3e-7: every law goes to 1e-7 here
+  law_rates: {}              # default piecewise to 1e-6: every law goes to 1e-7 here
   strain_max: 100            # default 5; the paper's strain, now the most a run may take
   strain_steady_min: 10      # default 2
   precision: 0.01            # default 0.05
@@ -72,7 +72,7 @@ ordering:
   threshold: 0.05            # default 0.15; S(k_y)/N of a disordered packing is ~1/N
 
 fits:
-  hb_rate_G_max: 1.0e-2      # HB and master-curve fits over 1e-5 ... 1e-2 (saturation above)
+  hb_rate_G_max: {sigma: 1.0e-4, N1: 1.0e-2, -N2: 1.0e-2}   # sigma near the yield only
 
 jobs:                          # how long jobs are cut and limited (analysis/runtime.py)
   checkpoint_minutes: 10       # a checkpoint at least every 10 expected one-core minutes

@@ -70,7 +70,7 @@ ordering:
   threshold: 0.5             # default 0.15; N = 64: the disordered baseline S(k_y)/N is ~0.05
 
 fits:
-  hb_rate_G_max: null        # default 1.0e-2; every rate fitted: four are all a curve has
+  hb_rate_G_max: null        # default sigma to 1e-4; every rate fitted: four are all a curve has
 
 jobs:
   checkpoint_minutes: 10

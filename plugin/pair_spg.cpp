@@ -32,9 +32,10 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   one_coeff = 1;
   writedata = 1;
   finitecutflag = 1;
-  // stiffness sums (1 value) and Lanczos vectors (3 values) of ghosts, for the
-  // time-step bound; the force loop itself needs no communication of its own
-  // and the diagonal blocks of the implicit step (6 values) and of compute spg/elastic (12)
+  // forward: the ghosts' Lanczos vectors of the time-step bound (3 values); reverse: the
+  // ghosts' shares of per-atom sums, the stiffness sum of the bound (1), the diagonal
+  // blocks of the implicit step (6) and of compute spg/elastic (12). The force loop
+  // itself needs no communication of its own.
   comm_forward = 3;
   comm_reverse = 12;
   comm_mode = 0;

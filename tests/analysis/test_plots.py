@@ -303,7 +303,8 @@ def test_fit_lines_stay_inside_the_fitted_rates(campaign):
                  & (mean["phi"] == 0.8)]
     limit = float(np.sort(curve["rate_G"])[-2])
     fits = tables.fits_hb(mean, qs_mean, rate_G_max=limit)
-    assert (fits["rate_G_max"] == limit).all()
+    # curves with fewer than four rates below the limit take their four lowest
+    assert (fits["rate_G_max"] >= limit * (1 - 1e-12)).all()
     fit = fits[(fits["law"] == "power3") & (fits["nearfield"] == "none") & (fits["phi"] == 0.8)
                & (fits["quantity"] == "sigma") & (fits["yield_source"] == "quasistatic")]
     ax = Figure().subplots()

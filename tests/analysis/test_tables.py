@@ -357,14 +357,57 @@ def test_fits_hb_rate_G_max(flow, qs_mean):
     for r in fits[fits["reason"] == ""].itertuples():
         curve = mean[(mean["law"] == r.law) & (mean["nearfield"] == r.nearfield)
                      & (mean["mu"] == r.mu) & (mean["phi"] == r.phi)]
-        fast = curve["rate_G"] > cut
+        # the cut, or widened to the lowest MIN_POINTS rates where it held fewer
+        assert r.rate_G_max == cut or (r.rate_G_max > cut and r.n_points == tables.MIN_POINTS)
+        fast = curve["rate_G"] > r.rate_G_max
         assert r.n_rate_cut == fast.sum()
         assert r.n_points == (~fast & ~curve["ordered"]).sum()
+    assert (fits["rate_G_max"] == cut).any()
     assert fits["n_rate_cut"].sum() > 0
     assert (tables.fits_hb(mean)["n_rate_cut"] == 0).all()
     with pytest.raises(ValueError,
                        match=r"^rate_G_max=-1\.0: must be positive and finite, or None$"):
         tables.fits_hb(mean, rate_G_max=-1.0)
+
+
+def test_fits_rate_window_per_quantity(flow, qs_mean, statics):
+    """A mapping cuts the rates of its quantities only, in the HB and master fits alike."""
+    mean = tables.flow_mean(flow)
+    cut = 0.05
+    fits = tables.fits_hb(mean, qs_mean, rate_G_max={"sigma": cut})
+    sigma = fits[fits["quantity"] == "sigma"]
+    others = fits[fits["quantity"] != "sigma"]
+    assert (sigma["rate_G_max"] >= cut).all() and sigma["n_rate_cut"].sum() > 0
+    assert others["rate_G_max"].isna().all() and (others["n_rate_cut"] == 0).all()
+    whole = tables.fits_hb(mean, qs_mean, rate_G_max=cut)
+    keys = ["law", "nearfield", "mu", "phi", "quantity", "yield_source"]
+    both = sigma.merge(whole[whole["quantity"] == "sigma"], on=keys)
+    np.testing.assert_array_equal(both["m_x"], both["m_y"])
+    hb = tables.fits_hb(mean, qs_mean)
+    master = tables.fits_master(mean, hb, statics, qs_mean, rate_G_max={"-N2": cut})
+    assert (master[master["quantity"] == "-N2"]["n_rate_cut"] > 0).any()
+    assert (master[master["quantity"] != "-N2"]["n_rate_cut"] == 0).all()
+    with pytest.raises(ValueError, match=r"^rate_G_max: unknown quantities \['N2'\]; "
+                                         r"allowed: sigma, N1, -N2$"):
+        tables.fits_hb(mean, rate_G_max={"N2": cut})
+    with pytest.raises(ValueError, match=r"^rate_G_max\['N1'\]=0\.0: must be positive"):
+        tables.fits_hb(mean, rate_G_max={"N1": 0.0})
+
+
+def test_fits_hb_window_with_too_few_rates_takes_the_lowest(flow, qs_mean):
+    """A window holding fewer than min_points rates of a curve widens to its lowest
+    min_points, and the table records the top rate it reached."""
+    mean = tables.flow_mean(flow)
+    lowest = np.sort(mean["rate_G"].unique())
+    fits = tables.fits_hb(mean, qs_mean, rate_G_max=lowest[1])
+    for r in fits[fits["reason"] == ""].itertuples():
+        curve = mean[(mean["law"] == r.law) & (mean["nearfield"] == r.nearfield)
+                     & (mean["mu"] == r.mu) & (mean["phi"] == r.phi)]
+        rates = np.sort(curve[~curve["ordered"]]["rate_G"].to_numpy())
+        assert r.n_points == tables.MIN_POINTS
+        assert r.rate_G_max == rates[tables.MIN_POINTS - 1]
+        assert r.n_rate_cut == (curve["rate_G"] > rates[tables.MIN_POINTS - 1]).sum()
+    assert len(fits[fits["reason"] == ""]) > 0
 
 
 def test_fit_pinned_at_a_bound_is_noted():

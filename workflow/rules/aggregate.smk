@@ -1,4 +1,4 @@
-# Stage 4: per-run files -> one table per stage, before anything is fitted.
+# Stage 5: per-run files -> one table per stage, before anything is fitted.
 
 
 rule aggregate_statics:

@@ -1,4 +1,4 @@
-# Stage 6: the figures of the paper, as PNG and PDF, with report captions.
+# Stage 7: the figures of the paper, as PNG and PDF, with report captions.
 
 
 rule figure:

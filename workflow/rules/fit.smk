@@ -1,4 +1,4 @@
-# Stage 5: fits with 95% confidence intervals: statics power laws in phi,
+# Stage 6: fits with 95% confidence intervals: statics power laws in phi,
 # Herschel-Bulkley flow curves, master curves.
 
 

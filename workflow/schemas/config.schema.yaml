@@ -221,14 +221,13 @@ properties:
         uniqueItems: true
       law_rates:
         description: >
-          Rates per law (same units), replacing 'rates' for the laws listed: the laws whose
-          stress falls slowest need lower rates to come within 2 sigma_y of their yield
-          stress. Laws listed here that the campaign does not run are ignored. Default:
-          power5 on to 3e-7 (as in config/config.yaml).
+          Rates per law (same units), replacing 'rates' for the laws listed: laws whose
+          stress falls slower or faster than the others' may need other low ends. Laws
+          listed here that the campaign does not run are ignored. Default: none, so that
+          a campaign that sets its own rates gets them for every law (config/config.yaml
+          stops the piecewise law at 1e-6).
         type: object
-        default:
-          power5: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5,
-                   3.0e-6, 1.0e-6, 3.0e-7]
+        default: {}
         additionalProperties: false
         patternProperties:
           "^(piecewise|power(([2-9]|[1-9][0-9]+)(\\.[0-9]*[1-9])?|1\\.[0-9]*[1-9]))$":
@@ -412,11 +411,25 @@ properties:
       hb_rate_G_max:
         description: >
           Highest eta_s*gdot/G of the Herschel-Bulkley and master-curve fits (null:
-          every rate): above it the stress saturates, because the far-field drag acts
-          on the non-affine motion only, and a single power law no longer holds.
-        type: [number, "null"]
-        exclusiveMinimum: 0.0
-        default: 1.0e-2
+          every rate), one for all quantities or one per quantity (sigma, N1, -N2; a
+          quantity left out takes every rate). Above it the stress saturates, because the
+          far-field drag acts on the non-affine motion only, and a single power law no
+          longer holds: sigma's local exponent falls from about 0.5 below 1e-4 to 0.3 by
+          1e-2, so the default fits sigma up to 1e-4 and the noisier normal stresses up
+          to 1e-2 (docs/campaign.md, "Fits"). A curve with fewer than four rates in its
+          window takes its four lowest.
+        oneOf:
+          - type: "null"
+          - type: number
+            exclusiveMinimum: 0.0
+          - type: object
+            additionalProperties: false
+            minProperties: 1
+            properties:
+              sigma: {type: number, exclusiveMinimum: 0.0}
+              N1: {type: number, exclusiveMinimum: 0.0}
+              -N2: {type: number, exclusiveMinimum: 0.0}
+        default: {sigma: 1.0e-4, N1: 1.0e-2, -N2: 1.0e-2}
   jobs:
     description: >
       How the long LAMMPS jobs (shear and quasi-static runs) are cut into checkpointed
