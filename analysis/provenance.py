@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import platform
 import subprocess
 from importlib import metadata
+from pathlib import Path
 from typing import Any
 
 from analysis.lammps_plugin import repo_root
@@ -20,6 +22,18 @@ PACKAGES = (
     "freud-analysis",
     "spg-flow",
 )
+
+
+def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
+    """The CPU model name (Linux's ``cpuinfo``), else platform's processor or machine type:
+    the machine a benchmark's timings come from."""
+    try:
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown CPU"
 
 
 def software_versions() -> dict[str, str]:

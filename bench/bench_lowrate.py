@@ -38,7 +38,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import sys
 import tempfile
 import time
@@ -54,6 +53,7 @@ from quasistatic_stage import loop_cpu_seconds  # noqa: E402
 
 from analysis.io import read_timeseries  # noqa: E402
 from analysis.lammps_plugin import open_lammps  # noqa: E402
+from analysis.provenance import cpu_model  # noqa: E402
 from analysis.steady import block_sem  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -98,9 +98,7 @@ class Run:
 
 def machine_line() -> str:
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    cpu = next((line.split(":", 1)[1].strip() for line in
-                Path("/proc/cpuinfo").read_text().splitlines()
-                if line.startswith("model name")), platform.processor() or "unknown CPU")
+    cpu = cpu_model()
     return (f"date {datetime.now(UTC):%Y-%m-%d %H:%M} UTC; {cpu}, nproc {os.cpu_count()}, "
             f"load average {load}; one core per run")
 

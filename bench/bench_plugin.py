@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.lammps_plugin import open_lammps
+from analysis.provenance import cpu_model
 
 PHI = 0.80
 CV = 0.2
@@ -232,16 +233,6 @@ def run_config(folder: Path, name: str, cfg: dict, data: Path, warm: int, steps:
     subprocess.run(cmd, check=True, env=env, capture_output=True, timeout=3600)
     return parse_log(log.read_text())
 
-
-def cpu_model() -> str:
-    """The CPU model name (Linux), or the machine type."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
 
 
 def load() -> str:

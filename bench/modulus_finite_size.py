@@ -52,19 +52,11 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from analysis.provenance import cpu_model  # noqa: E402
+
 INPUTS = ROOT / "lammps_inputs"
 PUSHED = re.compile(r"compress: unstable packing")
 
-
-def cpu_model() -> str:
-    """The CPU model name (Linux /proc/cpuinfo), else platform's processor or machine."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def shown(path: Path) -> str:

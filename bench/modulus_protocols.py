@@ -80,6 +80,7 @@ from analysis.elastic import ElasticConstants, elastic_constants  # noqa: E402
 from analysis.errors import TooFewPointsError  # noqa: E402
 from analysis.io import read_statics_protocol  # noqa: E402
 from analysis.lammps_plugin import open_lammps  # noqa: E402
+from analysis.provenance import cpu_model  # noqa: E402
 from analysis.statics import (  # noqa: E402
     PLASTIC_TOLERANCE,
     combine_axes,
@@ -91,16 +92,6 @@ INPUTS = ROOT / "lammps_inputs"
 AXES = ("x", "y", "z")
 MODES = ("G_x", "G_y", "G_z", "G_shear")
 
-
-def cpu_model() -> str:
-    """The CPU model name (Linux /proc/cpuinfo), else platform's processor or machine."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def shown(path: Path) -> str:

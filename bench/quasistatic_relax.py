@@ -43,7 +43,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import platform
 import sys
 import tempfile
 import time
@@ -58,6 +57,7 @@ sys.path.insert(0, str(ROOT))
 
 from analysis.geometry import minimum_image  # noqa: E402
 from analysis.jobs import Session  # noqa: E402
+from analysis.provenance import cpu_model  # noqa: E402
 
 INPUTS = ROOT / "lammps_inputs"
 #: (law, phi, seed): the most expensive points of the default (n = 5, 3, piecewise, Hertz at
@@ -215,9 +215,7 @@ def main(argv: list[str] | None = None) -> int:
     def say(line: str = "") -> None:
         print(line, file=out, flush=True)
 
-    cpu = next((line.split(":", 1)[1].strip() for line in
-                Path("/proc/cpuinfo").read_text().splitlines() if "model name" in line),
-               platform.processor())
+    cpu = cpu_model()
     say("# quasi-static relaxation candidates (bench/quasistatic_relax.py)")
     say(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {cpu}, {os.cpu_count()} "
         f"cores, one process; load average {', '.join(f'{x:.1f}' for x in os.getloadavg())}")

@@ -25,7 +25,6 @@ import argparse
 import hashlib
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -39,6 +38,7 @@ sys.path.insert(0, str(ROOT))
 
 from analysis import runtime  # noqa: E402
 from analysis.io import read_timeseries  # noqa: E402
+from analysis.provenance import cpu_model  # noqa: E402
 
 KEYS = ["law", "phi", "seed"]
 QUANTITIES = ["sigma_y", "N1_y", "N2_y"]
@@ -118,9 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("the two campaigns ran different (law, phi, seed) sets")
     same_packings = bool((base["packing"] == cand["packing"]).all())
 
-    cpu = next((line.split(":", 1)[1].strip() for line in
-                Path("/proc/cpuinfo").read_text().splitlines() if "model name" in line),
-               platform.processor())
+    cpu = cpu_model()
     say("# the quasi-static stage, baseline against candidate (bench/quasistatic_stage.py)")
     say(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {cpu}, {os.cpu_count()} "
         f"cores; both campaigns run by Snakemake on this machine, --cores {os.cpu_count()}")
