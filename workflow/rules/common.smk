@@ -9,21 +9,21 @@ from analysis import codehash, runtime
 from analysis.figure_names import FIGURE_NAMES
 
 
-def fmt(x):
+def path_number(x):
     """The one spelling of a number in paths and wildcards: 0.8 and 0.80 -> '0.8'."""
     return format(float(x), ".6g")
 
 
 def check_config(cfg):
     """Consistency checks the schema cannot express; fail before any job runs."""
-    phis = {fmt(p) for p in cfg["phi"]}
+    phis = {path_number(p) for p in cfg["phi"]}
     nf = cfg["nearfield"]
     if (nf["ehd_phi"] or nf["mu"]) and nf["law"] not in cfg["laws"]:
         raise ValueError(
             f"config key 'nearfield.law' = {nf['law']!r} must be one of 'laws' {cfg['laws']}"
         )
     for key in ("ehd_phi", "mu_phi"):
-        extra = sorted({fmt(p) for p in nf[key]} - phis)
+        extra = sorted({path_number(p) for p in nf[key]} - phis)
         if extra:
             raise ValueError(
                 f"config key 'nearfield.{key}' has phi {extra} not in 'phi' {sorted(phis)}"
@@ -72,7 +72,7 @@ SHEAR = config["shear"]
 QUASISTATIC = config["quasistatic"]
 JOBS = config["jobs"]
 RATE_UNITS = SHEAR["rate_units"]
-PHIS = sorted(fmt(p) for p in config["phi"])
+PHIS = sorted(path_number(p) for p in config["phi"])
 SEEDS = [str(s) for s in config["seeds"]]
 LAWS = list(config["laws"])
 
@@ -84,7 +84,7 @@ def rates_for(law, nearfield="none"):
     rates = SHEAR["law_rates"].get(law, SHEAR["rates"])
     if nearfield != "none":
         rates = [r for r in rates if r >= config["nearfield"]["lowest_rate"] * (1 - 1e-9)]
-    return [fmt(r) for r in sorted(rates, reverse=True)]
+    return [path_number(r) for r in sorted(rates, reverse=True)]
 
 
 def stop_rule_args(section):
@@ -166,9 +166,9 @@ def flow_grid():
         dict(law=law, nearfield="none", phi=phi) for law, phi in product(LAWS, PHIS)
     ]
     nf = config["nearfield"]
-    runs += [dict(law=nf["law"], nearfield="ehd", phi=fmt(p)) for p in nf["ehd_phi"]]
+    runs += [dict(law=nf["law"], nearfield="ehd", phi=path_number(p)) for p in nf["ehd_phi"]]
     runs += [
-        dict(law=nf["law"], nearfield=f"mu{fmt(mu)}", phi=fmt(p))
+        dict(law=nf["law"], nearfield=f"mu{path_number(mu)}", phi=path_number(p))
         for mu, p in product(nf["mu"], nf["mu_phi"])
     ]
     return [
