@@ -155,7 +155,6 @@ def flow_record(
     attrs: dict[str, Any],
     final: Configuration,
     ordering_threshold: float,
-    modulus: float | None,
 ) -> dict[str, Any]:
     """Steady stresses and ordering of one shear run.
 
@@ -164,12 +163,12 @@ def flow_record(
     frame, attrs
         The run's time series and attributes (:func:`analysis.io.read_timeseries`); the steady
         window starts at ``attrs["strain_transient"]``, where the launcher's stop rule put it.
+        A rate set in units of E* is reported as eta_s gdot / G with the G of the run's plan
+        (``attrs["G"]``, the modulus its time step came from; NaN without a plan).
     final
         Its end state, for the layering score.
     ordering_threshold
         Layering score above which the run counts as ordered.
-    modulus
-        G of its (law, phi), to report a rate set in units of E* as eta_s gdot / G.
     """
     steady = steady_stresses(frame, float(attrs["strain_transient"]), extra={"Z": "Z"})
     score = layering_order(final.positions, final.box)
@@ -177,7 +176,7 @@ def flow_record(
     rate_estar = float(attrs["rate_Estar"])
     # a rate set in units of G is that grid value exactly (rate_Estar was rounded from it)
     nominal = attrs["rate_units"] == "G"
-    rate_G = float(attrs["rate"]) if nominal else rate_estar / modulus if modulus else np.nan
+    rate_G = float(attrs["rate"]) if nominal else rate_estar / float(attrs.get("G", np.nan))
     return {
         "law": attrs["law"],
         "nearfield": "mu" if nearfield.startswith("mu") else nearfield,

@@ -40,7 +40,6 @@ rule aggregate_flow:
     input:
         timeseries=all_run_files("stress.h5"),
         final=all_run_files("final.data"),
-        moduli=all_moduli(),
     output:
         flow=report(
             f"{TABLES}/flow.csv", caption="../report/flow.rst", category="Tables"
