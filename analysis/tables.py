@@ -506,8 +506,13 @@ def critical_phi(fits: pd.DataFrame, law: str) -> float:
 RateWindow = float | Mapping[str, float] | None
 
 
-def window_of(rate_G_max: RateWindow, quantity: str) -> float | None:
-    """The highest rate_G of ``quantity``'s fits under ``rate_G_max`` (None: every rate)."""
+def window_of(rate_G_max: RateWindow, quantity: str, nearfield: str = "none",
+              nearfield_rate_G_max: RateWindow = None) -> float | None:
+    """The highest rate_G of ``quantity``'s fits under ``rate_G_max`` (None: every rate), or
+    for a near-field series (``nearfield`` not ``"none"``) under ``nearfield_rate_G_max``
+    where that is given."""
+    if nearfield != "none" and nearfield_rate_G_max is not None:
+        rate_G_max = nearfield_rate_G_max
     if isinstance(rate_G_max, Mapping):
         value = rate_G_max.get(quantity)
         return None if value is None else float(value)
@@ -616,6 +621,7 @@ def fits_hb(
     quasistatic_mean: pd.DataFrame | None = None,
     rate_G_max: RateWindow = None,
     min_points: int = MIN_POINTS,
+    nearfield_rate_G_max: RateWindow = None,
 ) -> pd.DataFrame:
     """Herschel-Bulkley fits q = yield + k (eta_s gdot / E*)^m of each flow curve.
 
@@ -650,6 +656,8 @@ def fits_hb(
         (:data:`RateWindow`); None keeps every rate.
     min_points
         Fewest usable points of a fit (free and held alike).
+    nearfield_rate_G_max
+        The same for the near-field series (nearfield not ``"none"``); None: ``rate_G_max``.
 
     Returns
     -------
@@ -665,6 +673,7 @@ def fits_hb(
                                 "sigma", "N1", "N2", "sigma_err", "N1_err", "N2_err"),
                     "flow_mean")
     _check_rate_G_max(rate_G_max, flow_mean, "flow_mean")
+    _check_rate_G_max(nearfield_rate_G_max, flow_mean, "flow_mean")
     lookup = _quasistatic_lookup(quasistatic_mean)
     rows = []
     for key, group in flow_mean.groupby(list(CURVE_KEYS), sort=True):
@@ -674,8 +683,9 @@ def fits_hb(
         anchored = quasistatic_mean is not None and zero_rate_limit_applies(
             str(curve["nearfield"]), float(curve["mu"]))
         for quantity in FLOW_QUANTITIES:
-            x, y, err, top = _curve_points(group, quantity, window_of(rate_G_max, quantity),
-                                           min_points)
+            window = window_of(rate_G_max, quantity, str(curve["nearfield"]),
+                               nearfield_rate_G_max)
+            x, y, err, top = _curve_points(group, quantity, window, min_points)
             counts = {"n_ordered": n_ordered, "n_rate_cut": _n_rate_cut(group, top),
                       "rate_G_max": top}
             result = None
@@ -874,6 +884,7 @@ def fits_master(
     rate_G_max: RateWindow = None,
     min_points: int = MIN_POINTS,
     scatter: str | None = MASTER_SCATTER,
+    nearfield_rate_G_max: RateWindow = None,
 ) -> pd.DataFrame:
     """Master-curve fits over all phi of a (law, nearfield, mu), per scaling and quantity.
 
@@ -910,6 +921,8 @@ def fits_master(
         Form of the collapse scatter (:data:`analysis.fits.SCATTER_FORMS`, default
         :data:`MASTER_SCATTER`), or None for weights by y_err alone (intervals then widened
         by the Birge ratio).
+    nearfield_rate_G_max
+        The same as ``rate_G_max`` for the near-field series; None: ``rate_G_max``.
 
     Returns
     -------
@@ -922,6 +935,7 @@ def fits_master(
         curve's reduced chi-square with y_err alone).
     """
     _check_rate_G_max(rate_G_max, flow_mean, "flow_mean")
+    _check_rate_G_max(nearfield_rate_G_max, flow_mean, "flow_mean")
     rows = []
     keys = ["law", "nearfield", "mu"]
     lookup = _quasistatic_lookup(quasistatic_mean)
@@ -934,7 +948,7 @@ def fits_master(
             y = group["y"].to_numpy(dtype=float)
             err = group["y_err"].to_numpy(dtype=float)
             keep = np.isfinite(x) & np.isfinite(y) & (x > 0)
-            window = window_of(rate_G_max, quantity)
+            window = window_of(rate_G_max, quantity, str(key[1]), nearfield_rate_G_max)
             fast = np.zeros(len(group), dtype=bool)
             if window is not None:
                 fast = group["rate_G"].to_numpy(dtype=float) > window

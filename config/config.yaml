@@ -86,6 +86,8 @@ fits:
     sigma: 1.0e-4            # it the stress saturates (the drag acts on the non-affine
     N1: 1.0e-2               # motion); sigma's HB exponent holds near the yield only, the
     -N2: 1.0e-2              # normal stresses are too noisy there for their exponents
+  nearfield_rate_G_max: 1.0e-2  # the near-field series (piecewise law, down to 1e-5): its
+                             # HB form holds up to 1e-2
 
 jobs:                          # how long jobs are cut and limited (analysis/runtime.py)
   checkpoint_minutes: 10       # a checkpoint at least every 10 expected one-core minutes

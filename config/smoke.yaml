@@ -71,6 +71,7 @@ ordering:
 
 fits:
   hb_rate_G_max: null        # default sigma to 1e-4; every rate fitted: four are all a curve has
+  nearfield_rate_G_max: null  # default 1.0e-2; every rate
 
 jobs:
   checkpoint_minutes: 10

@@ -394,6 +394,23 @@ def test_fits_rate_window_per_quantity(flow, qs_mean, statics):
         tables.fits_hb(mean, rate_G_max={"N1": 0.0})
 
 
+def test_fits_nearfield_window_applies_to_the_nearfield_series(flow, qs_mean, statics):
+    """nearfield_rate_G_max replaces rate_G_max for the near-field series alone."""
+    mean = tables.flow_mean(flow)
+    assert set(mean["nearfield"]) > {"none"}
+    cut = 0.05
+    fits = tables.fits_hb(mean, qs_mean, rate_G_max=cut, nearfield_rate_G_max={})
+    plain = fits["nearfield"] == "none"
+    assert (fits[plain]["rate_G_max"] >= cut).all() and fits[plain]["n_rate_cut"].sum() > 0
+    assert fits[~plain]["rate_G_max"].isna().all() and (fits[~plain]["n_rate_cut"] == 0).all()
+    same = tables.fits_hb(mean, qs_mean, rate_G_max=cut, nearfield_rate_G_max=cut)
+    pd.testing.assert_frame_equal(same, tables.fits_hb(mean, qs_mean, rate_G_max=cut))
+    hb = tables.fits_hb(mean, qs_mean)
+    master = tables.fits_master(mean, hb, statics, qs_mean, nearfield_rate_G_max=cut)
+    assert (master[master["nearfield"] == "none"]["n_rate_cut"] == 0).all()
+    assert (master[master["nearfield"] != "none"]["n_rate_cut"] > 0).any()
+
+
 def test_fits_hb_window_with_too_few_rates_takes_the_lowest(flow, qs_mean):
     """A window holding fewer than min_points rates of a curve widens to its lowest
     min_points, and the table records the top rate it reached."""

@@ -53,6 +53,7 @@ ordering:
   threshold: 0.5             # N = 64: the disordered baseline S(k_y)/N is ~0.05
 fits:
   hb_rate_G_max: null
+  nearfield_rate_G_max: null
 
 jobs:                          # how long jobs are cut and limited (analysis/runtime.py)
   checkpoint_minutes: 10       # a checkpoint at least every 10 expected one-core minutes

@@ -35,5 +35,6 @@ rule fit_flow:
         logged(f"{TABLES}/fits_flow.log"),
     params:
         rate_G_max=config["fits"]["hb_rate_G_max"],
+        nearfield_rate_G_max=config["fits"]["nearfield_rate_G_max"],
     script:
         "../scripts/fit_flow.py"

@@ -416,8 +416,9 @@ properties:
           far-field drag acts on the non-affine motion only, and a single power law no
           longer holds: sigma's local exponent falls from about 0.5 below 1e-4 to 0.3 by
           1e-2, so the default fits sigma up to 1e-4 and the noisier normal stresses up
-          to 1e-2 (docs/campaign.md, "Fits"). A curve with fewer than four rates in its
-          window takes its four lowest.
+          to 1e-2 (docs/campaign.md, "Fits"). The near-field series take
+          nearfield_rate_G_max instead. A curve with fewer than four rates in its window
+          takes its four lowest.
         oneOf:
           - type: "null"
           - type: number
@@ -430,6 +431,24 @@ properties:
               N1: {type: number, exclusiveMinimum: 0.0}
               -N2: {type: number, exclusiveMinimum: 0.0}
         default: {sigma: 1.0e-4, N1: 1.0e-2, -N2: 1.0e-2}
+      nearfield_rate_G_max:
+        description: >
+          As hb_rate_G_max, for the near-field series (nearfield): they stop at
+          nearfield.lowest_rate, and their law's (piecewise) local exponent of sigma -
+          sigma_y stays 0.43-0.65 up to 1e-2, so they are fitted up to 1e-2 in every
+          quantity (null: every rate).
+        oneOf:
+          - type: "null"
+          - type: number
+            exclusiveMinimum: 0.0
+          - type: object
+            additionalProperties: false
+            minProperties: 1
+            properties:
+              sigma: {type: number, exclusiveMinimum: 0.0}
+              N1: {type: number, exclusiveMinimum: 0.0}
+              -N2: {type: number, exclusiveMinimum: 0.0}
+        default: 1.0e-2
   jobs:
     description: >
       How the long LAMMPS jobs (shear and quasi-static runs) are cut into checkpointed

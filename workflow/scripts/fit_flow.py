@@ -9,11 +9,12 @@ log = configure_logging(snakemake)
 flow_mean = read_table(snakemake.input.flow_mean)
 statics = read_table(snakemake.input.statics)
 quasistatic_mean = read_table(snakemake.input.quasistatic_mean)
-rate_G_max = snakemake.params.rate_G_max
-hb = fits_hb(flow_mean, quasistatic_mean, rate_G_max=rate_G_max)
+windows = {"rate_G_max": snakemake.params.rate_G_max,
+           "nearfield_rate_G_max": snakemake.params.nearfield_rate_G_max}
+hb = fits_hb(flow_mean, quasistatic_mean, **windows)
 log.info("%d Herschel-Bulkley fits, %d of them not made or at a bound", len(hb),
          int(hb["reason"].fillna("").ne("").sum()))
 write_table(hb, snakemake.output.hb)
-master = fits_master(flow_mean, hb, statics, quasistatic_mean, rate_G_max=rate_G_max)
+master = fits_master(flow_mean, hb, statics, quasistatic_mean, **windows)
 log.info("%d master-curve fits", len(master))
 write_table(master, snakemake.output.master)
