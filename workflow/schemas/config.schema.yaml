@@ -414,9 +414,9 @@ properties:
           every rate), one for all quantities or one per quantity (sigma, N1, -N2; a
           quantity left out takes every rate). Above it the stress saturates, because the
           far-field drag acts on the non-affine motion only, and a single power law no
-          longer holds: sigma's local exponent falls from about 0.5 below 1e-4 to 0.3 by
-          1e-2, so the default fits sigma up to 1e-4 and the noisier normal stresses up
-          to 1e-2 (docs/campaign.md, "Fits"). The near-field series take
+          longer holds: the slope of ln(sigma - sigma_y) is 0.5-0.9 up to 1e-4 and, for
+          Hertz and n = 3, 0.2-0.5 above, so the default fits sigma up to 1e-4 and the
+          noisier normal stresses up to 1e-2 (docs/campaign.md, "Fits"). The near-field series take
           nearfield_rate_G_max instead. A curve with fewer than four rates in its window
           takes its four lowest.
         oneOf:
@@ -434,9 +434,9 @@ properties:
       nearfield_rate_G_max:
         description: >
           As hb_rate_G_max, for the near-field series (nearfield): they stop at
-          nearfield.lowest_rate, and their law's (piecewise) local exponent of sigma -
-          sigma_y stays 0.43-0.65 up to 1e-2, so they are fitted up to 1e-2 in every
-          quantity (null: every rate).
+          nearfield.lowest_rate, and their law's (piecewise) slope of ln(sigma - sigma_y)
+          stays 0.48-0.60 up to 1e-2, so they are fitted up to 1e-2 in every quantity
+          (null: every rate).
         oneOf:
           - type: "null"
           - type: number
