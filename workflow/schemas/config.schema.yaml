@@ -416,7 +416,7 @@ properties:
           far-field drag acts on the non-affine motion only, and a single power law no
           longer holds: the slope of ln(sigma - sigma_y) is 0.5-0.9 up to 1e-4 and, for
           Hertz and n = 3, 0.2-0.5 above, so the default fits sigma up to 1e-4 and the
-          noisier normal stresses up to 1e-2 (docs/campaign.md, "Fits"). The near-field series take
+          noisier normal stresses up to 1e-2 (docs/campaign.md, "HB range"). The near-field series take
           nearfield_rate_G_max instead. A curve with fewer than four rates in its window
           takes its four lowest.
         oneOf:
