@@ -641,8 +641,9 @@ def fits_hb(
       own 95% interval (:func:`held_interval`) and yield_stderr its standard error.
 
     Curves with fewer than ``min_points`` usable (finite) points or fewer than ``min_points``
-    positive values (the model is positive), whose fit fails, or (held fits) without a
-    quasi-static value, get NaN parameters and a ``reason``; a parameter pinned at a bound is
+    positive values (the model is positive; held fits, with one parameter less,
+    ``min_points - 1``), whose fit fails, or (held fits) without a quasi-static value, get
+    NaN parameters and a ``reason``; a parameter pinned at a bound is
     noted in ``reason`` with the values kept (module docstring).
 
     Parameters
