@@ -62,9 +62,9 @@ per (law, phi). Iterations per step are kept at the measured value when dgamma c
 with N like N^(1/3): the iterations of a first-order minimiser grow like the square root of
 the condition number of the Hessian, lambda_max / lambda_min, and the softest non-trivial
 modes of a jammed packing are transverse plane waves of wavelength L, lambda_min ∝ L^-2 ∝
-N^(-2/3) at fixed stiffness (:data:`QS_ITERATION_EXPONENT`). The strain S is the stop-rule
-estimate above with the target's quasi-static precision, strain_steady_min, strain_max and
-check interval, the sample spacing being dgamma.
+N^(-2/3) at fixed stiffness (:data:`analysis.runtime.QS_ITERATIONS_N_EXPONENT`). The strain S
+is the stop-rule estimate above with the target's quasi-static precision, strain_steady_min,
+strain_max and check interval, the sample spacing being dgamma.
 """
 
 from __future__ import annotations
@@ -77,10 +77,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.runtime import ADAPT_STEPS_B
+from analysis.runtime import ADAPT_STEPS_B, QS_ITERATIONS_N_EXPONENT
 
-#: Iterations per quasi-static step grow like N^QS_ITERATION_EXPONENT (module docstring).
-QS_ITERATION_EXPONENT = 1.0 / 3.0
 #: Keys of a measured shear point.
 SHEAR_KEYS = ("law", "nearfield", "phi", "rate_G")
 
@@ -481,7 +479,7 @@ def quasistatic_core_hours(
     measured: pd.DataFrame,
     config: Mapping[str, Any],
     upper: bool = False,
-    exponent: float = QS_ITERATION_EXPONENT,
+    exponent: float = QS_ITERATIONS_N_EXPONENT,
 ) -> pd.DataFrame:
     """Core-hours of every quasi-static run (law, phi) of a config, all seeds.
 

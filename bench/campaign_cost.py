@@ -27,7 +27,6 @@ import pandas as pd
 import yaml
 
 from analysis.cost import (
-    QS_ITERATION_EXPONENT,
     campaign_core_hours,
     per_law_and_stage,
     quasistatic_core_hours,
@@ -38,6 +37,7 @@ from analysis.cost import (
     where_the_hours_go,
 )
 from analysis.io import read_json, read_shear_log, read_timeseries
+from analysis.runtime import QS_ITERATIONS_N_EXPONENT
 from analysis.steady import stress_drops
 
 REPO = Path(__file__).resolve().parent.parent
@@ -305,8 +305,8 @@ def main() -> None:
           f"strain_max {sh['strain_max']}, checks every {sh['strain_restart']}; quasi-static "
           f"dgamma {qt['dgamma']:g}, precision {qt['precision']}, strain_steady_min "
           f"{qt['strain_steady_min']}, strain_max {qt['strain_max']}; QS iterations per step "
-          f"x (N/{n_m})^{QS_ITERATION_EXPONENT:.3g} = "
-          f"{(target['n_particles'] / n_m) ** QS_ITERATION_EXPONENT:.2f}")
+          f"x (N/{n_m})^{QS_ITERATIONS_N_EXPONENT:.3g} = "
+          f"{(target['n_particles'] / n_m) ** QS_ITERATIONS_N_EXPONENT:.2f}")
     est = estimate(shear, qs, target, moduli)
     up = estimate(shear, qs, target, moduli, upper=True)
 
@@ -361,7 +361,7 @@ def main() -> None:
         qs_drop["iterations_per_step"])
     qs_drop = qs_drop.reset_index()
     print(f"  every step of the N = {target['n_particles']} runs a plastic one (the iterations "
-          f"of a measured drop step, x N^{QS_ITERATION_EXPONENT:.3g}): "
+          f"of a measured drop step, x N^{QS_ITERATIONS_N_EXPONENT:.3g}): "
           f"{quasistatic_core_hours(qs_drop, target)['core_hours'].sum():.4g} core-hours")
     worst = quasistatic_core_hours(qs_drop, target, upper=True)["core_hours"].sum()
     print(f"  worst corner, every step plastic and every quasi-static run to strain_max: "

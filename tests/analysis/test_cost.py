@@ -9,7 +9,6 @@ import pytest
 from scipy.signal import lfilter
 
 from analysis.cost import (
-    QS_ITERATION_EXPONENT,
     campaign_core_hours,
     cost_table,
     dynamic_rate_for_error,
@@ -25,7 +24,7 @@ from analysis.cost import (
     where_the_hours_go,
 )
 from analysis.io import read_shear_log
-from analysis.runtime import ADAPT_STEPS_B
+from analysis.runtime import ADAPT_STEPS_B, QS_ITERATIONS_N_EXPONENT
 from analysis.steady import steady_state
 
 C = 2.0 / (1000 * 200)  # core-s per particle-step of the synthetic runs
@@ -304,7 +303,7 @@ def test_quasistatic_core_hours_by_hand():
     estimate = quasistatic_core_hours(measured, config)
     # steady: max(0.05, 5e-4) * 0.25 * (200/20000) / 4e-4 = 0.3125 < 1: 0.2 + 1 = 1.2
     assert estimate["strain"].tolist() == pytest.approx([1.2])
-    per_step = 20 * 100 ** QS_ITERATION_EXPONENT  # 2000 iterations in 100 steps at N = 200
+    per_step = 20 * 100 ** QS_ITERATIONS_N_EXPONENT  # 2000 iterations in 100 steps at N = 200
     seconds = 20000 * (40 / (200 * 2000)) * per_step * (1.2 / 5e-4) * 2
     assert estimate["iterations_per_step"].tolist() == pytest.approx([per_step])
     assert estimate["core_hours"].tolist() == pytest.approx([seconds / 3600])
