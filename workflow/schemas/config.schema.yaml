@@ -15,6 +15,21 @@ $defs:
       shear.law_rates and shear.law_integrator.
     type: string
     pattern: "^(piecewise|power(([2-9]|[1-9][0-9]+)(\\.[0-9]*[1-9])?|1\\.[0-9]*[1-9]))$"
+  rate_window:
+    description: >
+      The highest eta_s*gdot/G of a flow fit: null (every rate), one number for every
+      quantity, or one per quantity (sigma, N1, -N2; a quantity left out takes every rate).
+    oneOf:
+      - type: "null"
+      - type: number
+        exclusiveMinimum: 0.0
+      - type: object
+        additionalProperties: false
+        minProperties: 1
+        properties:
+          sigma: {type: number, exclusiveMinimum: 0.0}
+          N1: {type: number, exclusiveMinimum: 0.0}
+          -N2: {type: number, exclusiveMinimum: 0.0}
 required: [campaign, n_particles, polydispersity, radius_distribution, seeds, laws, phi,
            packing, statics, quasistatic, shear, nearfield, ordering, fits, jobs]
 properties:
@@ -419,17 +434,7 @@ properties:
           noisier normal stresses up to 1e-2 (docs/campaign.md, "HB range"). The near-field series take
           nearfield_rate_G_max instead. A curve with fewer than four rates in its window
           takes its four lowest.
-        oneOf:
-          - type: "null"
-          - type: number
-            exclusiveMinimum: 0.0
-          - type: object
-            additionalProperties: false
-            minProperties: 1
-            properties:
-              sigma: {type: number, exclusiveMinimum: 0.0}
-              N1: {type: number, exclusiveMinimum: 0.0}
-              -N2: {type: number, exclusiveMinimum: 0.0}
+        $ref: "#/$defs/rate_window"
         default: {sigma: 1.0e-4, N1: 1.0e-2, -N2: 1.0e-2}
       nearfield_rate_G_max:
         description: >
@@ -437,17 +442,7 @@ properties:
           nearfield.lowest_rate, and their law's (piecewise) slope of ln(sigma - sigma_y)
           stays 0.48-0.60 up to 1e-2, so they are fitted up to 1e-2 in every quantity
           (null: every rate).
-        oneOf:
-          - type: "null"
-          - type: number
-            exclusiveMinimum: 0.0
-          - type: object
-            additionalProperties: false
-            minProperties: 1
-            properties:
-              sigma: {type: number, exclusiveMinimum: 0.0}
-              N1: {type: number, exclusiveMinimum: 0.0}
-              -N2: {type: number, exclusiveMinimum: 0.0}
+        $ref: "#/$defs/rate_window"
         default: 1.0e-2
   jobs:
     description: >
