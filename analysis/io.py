@@ -32,13 +32,17 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import h5py
 import numpy as np
-import pandas as pd
 
 from analysis.errors import FileFormatError
+
+if TYPE_CHECKING:
+    import pandas as pd
+# pandas is imported where a DataFrame is made: the LAMMPS jobs, which read and write their
+# series as numpy columns (read_lammps_arrays, write_timeseries), start 0.5 s faster without it
 
 PathLike = str | os.PathLike[str]
 
@@ -148,6 +152,13 @@ def _parse_row(fields: list[str], n_columns: int) -> list[float] | None:
 
 
 def read_lammps_columns(path: PathLike, step_column: str | None = None) -> pd.DataFrame:
+    """:func:`read_lammps_arrays` as a DataFrame, index 0..n-1."""
+    import pandas as pd
+
+    return pd.DataFrame(read_lammps_arrays(path, step_column))
+
+
+def read_lammps_arrays(path: PathLike, step_column: str | None = None) -> dict[str, np.ndarray]:
     """Read a LAMMPS ``fix ave/time`` / ``fix print`` text time series.
 
     The file holds ``#`` comment lines and rows of numbers. The last comment line before the
@@ -176,8 +187,9 @@ def read_lammps_columns(path: PathLike, step_column: str | None = None) -> pd.Da
 
     Returns
     -------
-    pandas.DataFrame
-        One column per named field, float64 except the step column (int64), index 0..n-1.
+    dict of str to numpy.ndarray
+        One column per named field in the file's order, float64 except the step column
+        (int64), rows sorted by step.
 
     Raises
     ------
@@ -236,10 +248,14 @@ def read_lammps_columns(path: PathLike, step_column: str | None = None) -> pd.Da
         step_column = step_column or next((c for c in columns if c in STEP_COLUMNS), columns[0])
     if step_column not in columns:
         raise FileFormatError(path, f"no column {step_column!r} among {columns}")
-    frame = pd.DataFrame(np.asarray(rows, dtype=float).reshape(-1, len(columns)), columns=columns)
-    frame[step_column] = frame[step_column].round().astype(np.int64)
-    frame = frame.drop_duplicates(subset=step_column, keep="last")
-    return frame.sort_values(step_column, kind="stable").reset_index(drop=True)
+    table = np.asarray(rows, dtype=float).reshape(-1, len(columns))
+    steps = table[:, columns.index(step_column)].round().astype(np.int64)
+    # the last row of each step (np.unique on the reversed steps finds the first), by step
+    _, last_from_end = np.unique(steps[::-1], return_index=True)
+    keep = steps.size - 1 - last_from_end
+    out = {name: table[keep, k] for k, name in enumerate(columns)}
+    out[step_column] = steps[keep]
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -266,7 +282,7 @@ def _from_attr(value: Any) -> Any:
 
 def write_timeseries(
     path: PathLike,
-    frame: pd.DataFrame,
+    frame: pd.DataFrame | Mapping[str, np.ndarray],
     attrs: Mapping[str, Any],
     units: Mapping[str, str] | None = None,
 ) -> Path:
@@ -286,7 +302,7 @@ def write_timeseries(
         Destination ``.h5`` file.
     frame
         Columns such as strain, time, sigma_xx, sigma_yy, sigma_zz, sigma_xy, sigma_xz,
-        sigma_yz, energy, Z; numeric only.
+        sigma_yz, energy, Z, numeric only: a DataFrame or a mapping of name to array.
     attrs
         Run attributes: parameters, the config, software versions.
     units
@@ -305,7 +321,8 @@ def write_timeseries(
         An attribute name is reserved (``json_attrs``, ``columns``).
     """
     known = {**DEFAULT_UNITS, **(units or {})}
-    for column in frame.columns:
+    columns = list(frame)
+    for column in columns:
         if str(column) not in known:
             raise ValueError(
                 f"no unit known for column {str(column)!r}; pass it in the 'units' mapping"
@@ -316,8 +333,8 @@ def write_timeseries(
         raise FileFormatError(path, f"attribute names {sorted(clash)} are reserved")
     with _atomic_path(path) as tmp:
         with h5py.File(tmp, "w", track_order=True) as handle:
-            for column in frame.columns:
-                data = frame[column].to_numpy()
+            for column in columns:
+                data = np.asarray(frame[column])
                 if not np.issubdtype(data.dtype, np.integer):
                     data = data.astype(np.float64)
                 dataset = handle.create_dataset(str(column), data=data)
@@ -329,7 +346,7 @@ def write_timeseries(
                 if as_json:
                     json_keys.append(key)
             handle.attrs["json_attrs"] = json.dumps(json_keys)
-            handle.attrs["columns"] = json.dumps([str(c) for c in frame.columns])
+            handle.attrs["columns"] = json.dumps([str(c) for c in columns])
     return Path(path)
 
 
@@ -352,6 +369,8 @@ def read_timeseries(path: PathLike) -> tuple[pd.DataFrame, dict[str, Any]]:
     attrs = {
         key: json.loads(value) if key in json_keys else value for key, value in raw_attrs.items()
     }
+    import pandas as pd
+
     frame = pd.DataFrame(data, columns=order)
     frame.attrs["units"] = units
     return frame, attrs
@@ -398,6 +417,8 @@ def read_table(path: PathLike) -> pd.DataFrame:
     Only the literal ``NaN`` (and an empty field) is read as missing, so labels such as
     ``none`` stay strings; columns holding only True/False come back as bool.
     """
+    import pandas as pd
+
     return pd.read_csv(path, keep_default_na=False, na_values=[CSV_NA, ""])
 
 
@@ -516,6 +537,8 @@ def read_dump_local(path: PathLike) -> DumpLocalSnapshot:
         last = snap
     if last is None:
         raise FileFormatError(path, "no complete 'dump local' snapshot")
+    import pandas as pd
+
     return DumpLocalSnapshot(
         timestep=last["timestep"], frame=pd.DataFrame(last["data"], columns=last["columns"])
     )

@@ -44,15 +44,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from analysis import checkpoint, elastic, runtime
-from analysis.io import read_lammps_columns, write_json, write_text, write_timeseries
+from analysis.io import read_lammps_arrays, write_json, write_text, write_timeseries
 from analysis.lammps_plugin import open_lammps
 from analysis.provenance import software_versions
 from analysis.steady import SteadyState, steady_state, stress_drops
 
 JOBS = ("compress", "statics", "shear", "quasistatic")
+
+#: A run's series as named numpy columns (pandas would add 0.5 s to every job's start).
+Columns = dict[str, np.ndarray]
 
 #: Columns of a quasi-static series, one row per strain step (after its relaxation).
 QUASISTATIC_COLUMNS = (
@@ -247,7 +249,7 @@ def _rule(args: argparse.Namespace, strain: np.ndarray, stress: dict[str, np.nda
     return verdict
 
 
-def _write_h5(args: argparse.Namespace, frame: pd.DataFrame, verdict: SteadyState,
+def _write_h5(args: argparse.Namespace, frame: Columns, verdict: SteadyState,
               extra: dict[str, Any], units: dict[str, str] | None = None) -> None:
     attrs = {
         **json.loads(args.attrs),
@@ -288,21 +290,20 @@ def run_shear(session: Session, args: argparse.Namespace,
     start, step0 = time.monotonic(), session.step
     strain_done = 0.0
 
-    def judge() -> tuple[pd.DataFrame, SteadyState]:
+    def judge() -> tuple[Columns, SteadyState]:
         nonlocal strain_done
-        frame = read_lammps_columns(outdir / checkpoint.SAMPLES, step_column="TimeStep")
+        every = read_lammps_arrays(outdir / checkpoint.SAMPLES, step_column="TimeStep")
         # the adaptive step prints every step; its samples are those that end on one
-        frame = frame[frame["sample"] > 0.5].drop(columns="sample").reset_index(drop=True)
-        stress = {c: frame[c].to_numpy() for c in ("sigma_xx", "sigma_yy", "sigma_zz",
-                                                    "sigma_xy")}
-        strain_done = float(frame["strain"].iloc[-1])
-        verdict = _rule(args, frame["strain"].to_numpy(), stress, at_end=finished())
+        samples = every.pop("sample") > 0.5
+        frame = {name: values[samples] for name, values in every.items()}
+        strain_done = float(frame["strain"][-1])
+        verdict = _rule(args, frame["strain"], frame, at_end=finished())
         if adaptive:
             left = max(args.strain_max - strain_done, 0.0) / max(strain_done, 1e-300)
             done = 1.0
         else:
             done, left = session.step - step0, nmax - session.step
-        _progress(session, args, start, strain_done, frame["sigma_xy"].iloc[-1], verdict,
+        _progress(session, args, start, strain_done, frame["sigma_xy"][-1], verdict,
                   done, left)
         return frame, verdict
 
@@ -345,7 +346,7 @@ def run_shear(session: Session, args: argparse.Namespace,
     session("run 0 post no")
     extra = {"dt": dt, "dt_stable_end": session.value("f_move[2]")}
     if adaptive:
-        steps = frame["TimeStep"].to_numpy()
+        steps = frame["TimeStep"]
         extra["steps_per_strain"] = float((steps[-1] - steps[0]) / max(strain_done, 1e-300))
     _finish(session, args, f"shear: done, {session.step} steps", frame, verdict, extra)
 
@@ -361,7 +362,7 @@ def _reread(session: Session, args: argparse.Namespace) -> None:
     session.file(args.input)
 
 
-def _finish(session: Session, args: argparse.Namespace, done: str, frame: pd.DataFrame,
+def _finish(session: Session, args: argparse.Namespace, done: str, frame: Columns,
             verdict: SteadyState, extra: dict[str, Any],
             units: dict[str, str] | None = None) -> None:
     """End state, HDF5 series, and the checkpoint removed: a finished run leaves none."""
@@ -443,11 +444,11 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
             break
     if k > k0:  # the end state as a run resumed at the last checkpoint has it
         _reread(session, args)
-    frame = pd.DataFrame(data, columns=QUASISTATIC_COLUMNS)
+    frame = {name: data[:, k] for k, name in enumerate(QUASISTATIC_COLUMNS)}
     frame["step"] = frame["step"].astype(np.int64)
     frame["iterations"] = frame["iterations"].astype(np.int64)
     window = frame["strain"] >= verdict.strain_transient
-    drops = stress_drops(frame.loc[window, "sigma_xy"].to_numpy()) if window.sum() > 2 else None
+    drops = stress_drops(frame["sigma_xy"][window]) if window.sum() > 2 else None
     extra = {
         "dgamma": dgamma,
         "n_events": drops.count if drops else 0,

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +29,29 @@ def test_read_lammps_columns_names_and_types(tmp_path):
     assert list(frame.columns) == ["TimeStep", "strain", "time", "p[1]", "ext"]
     assert frame["TimeStep"].dtype == np.int64
     np.testing.assert_allclose(frame["strain"], np.arange(0, 500, 100) * 1e-3)
+
+
+def test_read_lammps_arrays_is_the_frame_as_numpy_columns(tmp_path):
+    path = tmp_path / "stress.txt"
+    # steps out of order and repeated: the last row of a step wins, rows by step
+    path.write_text(HEADER + _rows(range(0, 600, 100)) + HEADER + "300 7 7 7 7\n200 8 8 8 8\n")
+    arrays = io.read_lammps_arrays(path)
+    frame = io.read_lammps_columns(path)
+    assert list(arrays) == list(frame.columns)
+    assert arrays["TimeStep"].dtype == np.int64 and arrays["strain"].dtype == np.float64
+    assert arrays["TimeStep"].tolist() == [0, 100, 200, 300, 400, 500]
+    assert arrays["strain"].tolist() == [0.0, 0.1, 8.0, 7.0, 0.4, 0.5]
+    for name, values in arrays.items():
+        np.testing.assert_array_equal(frame[name].to_numpy(), values)
+
+
+def test_the_lammps_jobs_start_without_pandas_or_scipy():
+    """The job path's imports (every LAMMPS job pays them): pandas costs 0.5 s a job."""
+    code = ("import sys, analysis.jobs; heavy = sorted({m.split('.')[0] for m in sys.modules}"
+            " & {'pandas', 'scipy', 'matplotlib'}); print(heavy); sys.exit(bool(heavy))")
+    done = subprocess.run([sys.executable, "-c", code], cwd=Path(io.__file__).parents[1],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
 
 
 def test_restart_append_keeps_last_occurrence_sorted(tmp_path):
