@@ -292,10 +292,7 @@ def run_shear(session: Session, args: argparse.Namespace,
 
     def judge() -> tuple[Columns, SteadyState]:
         nonlocal strain_done
-        every = read_lammps_arrays(outdir / checkpoint.SAMPLES, step_column="TimeStep")
-        # the adaptive step prints every step; its samples are those that end on one
-        samples = every.pop("sample") > 0.5
-        frame = {name: values[samples] for name, values in every.items()}
+        frame = read_lammps_arrays(outdir / checkpoint.SAMPLES, step_column="TimeStep")
         strain_done = float(frame["strain"][-1])
         verdict = _rule(args, frame["strain"], frame, at_end=finished())
         if adaptive:

@@ -174,8 +174,9 @@ def shear_run(name: str, law: str, data: Path, modulus: float, rate_g: float, st
                     message no
                 """)
             if long:
-                lmp.command(f'fix out all print 1 "$(f_move[4]) $(v_sxy:%.17g) $(v_n1:%.17g) '
-                            f'$(v_n2:%.17g)" file {samples} screen no')
+                # the steps that end on a sample, as in.shear prints them
+                lmp.command(f'fix out all spg/sample f_move[4] "1 $(v_sxy:%.17g) '
+                            f'$(v_n1:%.17g) $(v_n2:%.17g)" file {samples} screen no')
             steps_cmd = "run 1000000000 post no"
         else:
             if integrator == "euler":

@@ -26,7 +26,8 @@ message(STATUS "Building the SPG plugin for LAMMPS ${SPG_LAMMPS_VERSION}")
 
 add_library(spgplugin MODULE spg_plugin.cpp pair_spg.cpp pair_spg_stiffness.cpp
             fix_spg_overdamped.cpp fix_spg_overdamped_implicit.cpp
-            fix_spg_overdamped_adaptive.cpp compute_spg_elastic.cpp)
+            fix_spg_overdamped_adaptive.cpp fix_spg_sample.cpp
+            compute_spg_elastic.cpp)
 target_link_libraries(spgplugin PRIVATE LAMMPS::lammps)
 target_compile_definitions(spgplugin PRIVATE SPG_LAMMPS_VERSION="${SPG_LAMMPS_VERSION}")
 # no errno from sqrt: lets the compiler use the bare instruction in the pair loop

@@ -1,13 +1,15 @@
 /* ----------------------------------------------------------------------
    SPG plugin for LAMMPS. GPL-2.0-or-later.
 
-   Registers pair_style spg, fix spg/overdamped and compute spg/elastic.
+   Registers pair_style spg, fix spg/overdamped, fix spg/sample and compute
+   spg/elastic.
 ------------------------------------------------------------------------- */
 
 #include "lammpsplugin.h"
 
 #include "compute_spg_elastic.h"
 #include "fix_spg_overdamped.h"
+#include "fix_spg_sample.h"
 #include "pair_spg.h"
 
 using namespace LAMMPS_NS;
@@ -20,6 +22,11 @@ static Pair *spg_pair_creator(LAMMPS *lmp)
 static Fix *spg_overdamped_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixSPGOverdamped(lmp, argc, argv);
+}
+
+static Fix *spg_sample_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSPGSample(lmp, argc, argv);
 }
 
 static Compute *spg_elastic_creator(LAMMPS *lmp, int argc, char **argv)
@@ -47,6 +54,12 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.info = "overdamped integrator with far-field Stokes drag: forward Euler, linearly "
                 "implicit Euler, or error-controlled ROS2";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &spg_overdamped_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "spg/sample";
+  plugin.info = "fix print's line on the steps a fix's value flags (the adaptive step's samples)";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &spg_sample_creator;
   (*register_plugin)(&plugin, lmp);
 
   plugin.style = "compute";

@@ -108,6 +108,9 @@ variable t equal time
 fix out all print 1 "$(step) $(f_flow[4]) $(time:%.17g) $(dt:%.17g) $(xy:%.17g) $(lx:%.17g) &
 $(ly:%.17g) $(c_press[4]:%.17g) $(c_press[1]:%.17g) $(c_press[2]:%.17g)" &
 file {out} screen no
+fix samples all spg/sample f_flow[4] "$(step) $(f_flow[4]) $(time:%.17g) $(dt:%.17g) &
+$(xy:%.17g) $(lx:%.17g) $(ly:%.17g) $(c_press[4]:%.17g) $(c_press[1]:%.17g) &
+$(c_press[2]:%.17g)" file {out}.samples screen no title "# the steps on a sample"
 fix stop all halt 1 v_t >= {t_end!r} error continue message no
 run 100000000
 print "$(f_flow[6]) $(f_flow[7]) $(f_flow[8])" file {counts} screen no
@@ -163,6 +166,12 @@ def test_adaptive_box_tilt_is_the_integrated_strain(packing, tmp_path: Path) -> 
     samples = rate * t[on_sample == 1] / 0.01
     np.testing.assert_allclose(samples, np.round(samples), rtol=0.0, atol=1e-9)
     assert len(samples) == 70
+    # fix spg/sample prints those steps, and only those, with the virial of each
+    lines = (tmp_path / "rows.txt.samples").read_text().splitlines()
+    assert lines[0] == "# the steps on a sample"
+    every = [line for line in (tmp_path / "rows.txt").read_text().splitlines()
+             if not line.startswith("#") and line.split()[1] == "1"]
+    assert lines[1:] == every
 
 
 def test_adaptive_steps_agree_on_one_and_two_ranks(packing, tmp_path: Path) -> None:
@@ -191,6 +200,8 @@ def test_adaptive_steps_agree_on_one_and_two_ranks(packing, tmp_path: Path) -> N
     assert counts1[1] >= 1  # retried steps
     assert serial.shape == parallel.shape
     np.testing.assert_array_equal(parallel[:, :2], serial[:, :2])
+    np.testing.assert_array_equal(rows(tmp_path / "ranks2/rows.txt.samples")[:, :2],
+                                  serial[serial[:, 1] == 1, :2])
     np.testing.assert_allclose(parallel[:, 2:4], serial[:, 2:4], rtol=1e-8)
     scale = np.abs(serial[:, 7]).max()
     assert np.abs(parallel[:, 7:] - serial[:, 7:]).max() <= 1e-8 * scale

@@ -61,6 +61,17 @@ CASES = {
     "fix safety above one": ("sphere", "fix od all spg/overdamped safety 1.5",
                              ["safety must be in (0, 1]", "1.5"]),
     "fix negative fphi": ("sphere", "fix od all spg/overdamped fphi -0.01", ["fphi", "-0.01"]),
+    "sample of no fix value": ("sphere", 'fix s all spg/sample v_flag "$(step)"',
+                               ["'v_flag' is not a fix value f_ID[i]"]),
+    "sample of a missing fix": (
+        "sphere", 'pair_style spg power 1.5\npair_coeff * *\nfix s all spg/sample f_move[4] "x"'
+        "\nrun 0", ["no fix with ID move"]),
+    "sample beyond the fix's values": (
+        "sphere", "pair_style spg power 1.5\npair_coeff * *\ntimestep 1\n"
+        'fix od all spg/overdamped\nfix s all spg/sample f_od[9] "x"\nrun 0',
+        ["fix od has no global value [9]"]),
+    "sample unknown keyword": ("sphere", 'fix s all spg/sample f_od[4] "x" every 2',
+                               ["unknown keyword 'every'", "file, append, screen, title"]),
 }
 
 
