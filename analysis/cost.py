@@ -70,6 +70,7 @@ strain_max and check interval, the sample spacing being dgamma.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Iterable, Mapping
 from itertools import product
 from typing import Any
@@ -78,6 +79,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.runtime import ADAPT_STEPS_B, QS_ITERATIONS_N_EXPONENT
+from analysis.stoprule import StopRule
 
 #: Keys of a measured shear point.
 SHEAR_KEYS = ("law", "nearfield", "phi", "rate_G")
@@ -109,12 +111,9 @@ def stop_strain(
     rel_std: float,
     n_measured: float,
     n_target: float,
-    precision: float,
-    strain_steady_min: float,
-    strain_max: float,
+    rule: StopRule,
     check: float | None = None,
     spacing: float = 0.0,
-    transient_min: float = 0.0,
 ) -> float:
     """Estimated strain at which the stop rule ends a run (module docstring).
 
@@ -128,35 +127,33 @@ def stop_strain(
         std / |mean| of sigma_xy in the steady window, measured with ``n_measured`` particles.
     n_measured, n_target
         Particles of the measured and of the target run.
-    precision
-        Target relative standard error of the steady mean.
-    strain_steady_min, strain_max
-        The target's shortest steady window and largest strain.
+    rule
+        The target's stop rule: its precision (the relative standard error of the steady
+        mean), shortest steady window, largest strain, and strain_transient_min (the window
+        starts there at the earliest).
     check
         Strain between two stop-rule checks (the rule stops only there); None: anywhere.
     spacing
         The target's sample spacing in strain, the smallest possible correlation strain.
-    transient_min
-        The target's ``strain_transient_min``: the window starts there at the earliest.
 
     Returns
     -------
     float
-        max(transient, transient_min)
+        max(transient, strain_transient_min)
         + max(tau' r^2 n_measured / n_target / precision^2, strain_steady_min),
         rounded up to a multiple of ``check``, at most ``strain_max``; ``strain_max`` if any
         measured input is not finite.
     """
     values = (transient, correlation_strain, rel_std)
     if not all(np.isfinite(v) for v in values):
-        return float(strain_max)
+        return float(rule.strain_max)
     tau = max(float(correlation_strain), float(spacing))
-    needed = tau * rel_std**2 * (n_measured / n_target) / precision**2
-    strain = max(float(transient), float(transient_min), 0.0) + max(needed,
-                                                                   float(strain_steady_min))
+    needed = tau * rel_std**2 * (n_measured / n_target) / rule.precision**2
+    strain = (max(float(transient), rule.strain_transient_min, 0.0)
+              + max(needed, rule.strain_steady_min))
     if check:
         strain = math.ceil(strain / check - 1e-9) * check
-    return float(min(strain, strain_max))
+    return float(min(strain, rule.strain_max))
 
 
 # --------------------------------------------------------------------------------------------
@@ -431,10 +428,8 @@ def campaign_core_hours(
             else:
                 strain = stop_strain(
                     m["strain_transient"], m["correlation_strain"], m["rel_std"],
-                    m["n_particles"], n, shear["precision"], shear["strain_steady_min"],
-                    shear["strain_max"], check=shear.get("strain_restart"),
-                    spacing=shear.get("strain_sample", 0.0),
-                    transient_min=shear.get("strain_transient_min", 0.0),
+                    m["n_particles"], n, StopRule.from_config(shear, "shear"),
+                    check=shear.get("strain_restart"), spacing=shear.get("strain_sample", 0.0),
                 )
             steps = strain / (rate_estar * dt)
             if m["integrator"] == "adaptive":
@@ -510,9 +505,8 @@ def quasistatic_core_hours(
         else:
             strain = stop_strain(
                 m["strain_transient"], m["correlation_strain"], m["rel_std"],
-                m["n_particles"], n, qs["precision"], qs["strain_steady_min"],
-                qs["strain_max"], check=qs.get("strain_restart"), spacing=qs["dgamma"],
-                transient_min=qs.get("strain_transient_min", 0.0),
+                m["n_particles"], n, StopRule.from_config(qs, "quasistatic"),
+                check=qs.get("strain_restart"), spacing=qs["dgamma"],
             )
         steps = strain / qs["dgamma"]
         per_step = float(m["iterations_per_step"]) * (n / float(m["n_particles"])) ** exponent
@@ -601,10 +595,10 @@ def dynamic_yield_core_seconds(
     if not np.isfinite(x_star):
         return float("nan"), float("nan")
     precision = math.sqrt(n_seeds) * err / sigma
-    strain = stop_strain(transient, correlation_strain, rel_std, n_particles, n_particles,
-                         precision, strain_steady_min, math.inf)
-    if not np.isfinite(strain):
+    if not all(np.isfinite(v) for v in (transient, correlation_strain, rel_std)):
         return float("nan"), float("nan")
+    no_cap = StopRule(precision, strain_steady_min, strain_max=sys.float_info.max)
+    strain = stop_strain(transient, correlation_strain, rel_std, n_particles, n_particles, no_cap)
     rate_estar = x_star * G
     dt = min(dt_stiff, strain_step_max / rate_estar)
     steps = strain / (rate_estar * dt)

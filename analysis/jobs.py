@@ -50,6 +50,7 @@ from analysis.io import read_lammps_arrays, write_json, write_text, write_timese
 from analysis.lammps_plugin import open_lammps
 from analysis.provenance import software_versions
 from analysis.steady import SteadyState, steady_state, stress_drops
+from analysis.stoprule import StopRule
 
 JOBS = ("compress", "statics", "shear", "quasistatic")
 
@@ -89,14 +90,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
                         help="JSON object of run attributes stored in the HDF5 file")
     parser.add_argument("--chunk-strain", type=float, default=1.0,
                         help="strain between checkpoints and stop-rule checks")
-    parser.add_argument("--precision", type=float, default=0.01,
-                        help="stop when the standard error of the steady mean <= precision |mean|")
-    parser.add_argument("--strain-steady-min", type=float, default=0.0)
-    parser.add_argument("--strain-max", type=float, default=1.0)
-    parser.add_argument("--strain-window", type=float, default=None,
-                        help="fixed steady window: the last STRAIN_WINDOW strain units")
-    parser.add_argument("--strain-transient-min", type=float, default=0.0,
-                        help="the steady window never starts before this strain")
+    StopRule.add_arguments(parser)
     parser.add_argument("--plan", help="JSON: what the run's plan is made from when the job "
                         "starts (shear: analysis.runtime.shear_plan; quasistatic: its chunks)")
     parser.add_argument("--elastic", help="statics: JSON record of the elastic constants")
@@ -111,14 +105,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     if args.job == "statics" and not args.elastic:
         parser.error("job statics needs --elastic")
     return args
-
-
-def check_stop_rule(args: argparse.Namespace) -> None:
-    """Raise ValueError, naming the argument, for a stop rule that cannot work."""
-    steady_state(np.arange(2.0), np.zeros(2), precision=args.precision,
-                 strain_steady_min=args.strain_steady_min, strain_max=args.strain_max,
-                 strain_window=args.strain_window,
-                 strain_transient_min=args.strain_transient_min)
 
 
 def make_plan(args: argparse.Namespace) -> list[list[str]]:
@@ -155,7 +141,8 @@ def signature(args: argparse.Namespace) -> str:
     digest = hashlib.sha256()
     if args.start:
         digest.update(Path(args.start).read_bytes())
-    fields = {k: v for k, v in vars(args).items() if k not in ("describe",)}
+    # args.rule is made from the stop-rule options, which are in already
+    fields = {k: v for k, v in vars(args).items() if k not in ("describe", "rule")}
     digest.update(json.dumps(fields, sort_keys=True, default=str).encode())
     return digest.hexdigest()
 
@@ -238,12 +225,7 @@ def _rule(args: argparse.Namespace, strain: np.ndarray, stress: dict[str, np.nda
     ``at_end``: the run reached strain_max (its last sample may lie a little before it)."""
     companions = {"N1": stress["sigma_xx"] - stress["sigma_yy"],
                   "N2": stress["sigma_yy"] - stress["sigma_zz"]}
-    verdict = steady_state(
-        strain, stress["sigma_xy"], precision=args.precision,
-        strain_steady_min=args.strain_steady_min, strain_max=args.strain_max,
-        strain_window=args.strain_window, strain_transient_min=args.strain_transient_min,
-        companions=companions,
-    )
+    verdict = steady_state(strain, stress["sigma_xy"], args.rule, companions=companions)
     if at_end and not verdict.stop:
         verdict = replace(verdict, stop=True, reason="strain_max")
     return verdict
@@ -257,10 +239,7 @@ def _write_h5(args: argparse.Namespace, frame: Columns, verdict: SteadyState,
         "code_hash": args.code_hash,
         **_verdict_attrs(verdict),
         **extra,
-        "stop_rule": {"precision": args.precision, "strain_steady_min": args.strain_steady_min,
-                      "strain_max": args.strain_max, "strain_window": args.strain_window,
-                      "strain_transient_min": args.strain_transient_min,
-                      "chunk_strain": args.chunk_strain},
+        "stop_rule": {**args.rule.attrs(), "chunk_strain": args.chunk_strain},
         "versions": software_versions(),
     }
     write_timeseries(args.h5, frame, attrs, units=units)
@@ -286,7 +265,7 @@ def run_shear(session: Session, args: argparse.Namespace,
     variables = {name: values[0] for name, *values in args.var if values}
     adaptive = args.planned.get("integrator", variables.get("integrator")) == "adaptive"
     chunk = max(1, math.ceil(args.chunk_strain / (rate * dt) - 1e-9))
-    nmax = math.ceil(args.strain_max / (rate * dt) - 1e-9)
+    nmax = math.ceil(args.rule.strain_max / (rate * dt) - 1e-9)
     start, step0 = time.monotonic(), session.step
     strain_done = 0.0
 
@@ -296,7 +275,7 @@ def run_shear(session: Session, args: argparse.Namespace,
         strain_done = float(frame["strain"][-1])
         verdict = _rule(args, frame["strain"], frame, at_end=finished())
         if adaptive:
-            left = max(args.strain_max - strain_done, 0.0) / max(strain_done, 1e-300)
+            left = max(args.rule.strain_max - strain_done, 0.0) / max(strain_done, 1e-300)
             done = 1.0
         else:
             done, left = session.step - step0, nmax - session.step
@@ -306,14 +285,14 @@ def run_shear(session: Session, args: argparse.Namespace,
 
     def finished() -> bool:
         if adaptive:
-            return strain_done >= args.strain_max * (1 - 1e-9)
+            return strain_done >= args.rule.strain_max * (1 - 1e-9)
         return session.step >= nmax
 
     def run_chunk() -> None:
         if adaptive:
             # to the first sample at or past the chunk's end (in.shear's fix chunk_end)
             session.set("strain_stop", format(min(strain_done + args.chunk_strain,
-                                                  args.strain_max), ".17g"))
+                                                  args.rule.strain_max), ".17g"))
             session("run 1000000000")
         else:
             session(f"run {min(chunk, nmax - session.step)}")
@@ -378,9 +357,9 @@ def _progress(session: Session, args: argparse.Namespace, start: float, strain: 
     error = (f"{verdict.sem / abs(verdict.mean):.1%}"
              if np.isfinite(verdict.sem) and verdict.mean != 0 else "n/a")
     session.say(
-        f"progress: strain {strain:.3f} of at most {args.strain_max:g}, sigma_xy {sigma:.4e},"
+        f"progress: strain {strain:.3f} of at most {args.rule.strain_max:g}, sigma_xy {sigma:.4e},"
         f" steady from {verdict.strain_transient:.2f}, error {error}"
-        f" (target {args.precision:.1%}), n_eff {verdict.n_eff:.1f}, wall {elapsed:.1f} s,"
+        f" (target {args.rule.precision:.1%}), n_eff {verdict.n_eff:.1f}, wall {elapsed:.1f} s,"
         f" at most {eta:.0f} s left"
     )
 
@@ -408,7 +387,7 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
         rows.append(_qs_sample(session, 0, 0.0))
         _check_relaxed(session, 0, 0.0)
     chunk = max(1, round(args.chunk_strain / dgamma))
-    nmax = math.ceil(args.strain_max / dgamma - 1e-9)
+    nmax = math.ceil(args.rule.strain_max / dgamma - 1e-9)
     start, k0 = time.monotonic(), len(rows) - 1
     # a resumed run judges its checkpoint's samples first: killed after its last checkpoint,
     # while it finished, it stops where the uninterrupted one did
@@ -548,7 +527,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     try:
         if args.job in ("shear", "quasistatic"):
-            check_stop_rule(args)  # before any compute is spent
+            args.rule = StopRule.from_args(args)  # checked before any compute is spent
         planned = make_plan(args)  # before the signature: the plan is part of it
         resumed, notes = None, []
         if args.outdir:

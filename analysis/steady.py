@@ -69,6 +69,8 @@ from analysis.errors import require_finite
 if TYPE_CHECKING:  # pandas is not imported at run time: the LAMMPS jobs start faster without it
     import pandas as pd
 
+    from analysis.stoprule import StopRule
+
 #: Default minimum number of samples in a steady window.
 MIN_SAMPLES = 16
 #: Default minimum number of blocks kept by block averaging.
@@ -844,18 +846,14 @@ def first_crossing(values: np.ndarray, max_fraction: float = MAX_TRANSIENT_FRACT
 def steady_state(
     strain: np.ndarray,
     values: np.ndarray,
+    rule: StopRule,
     *,
-    precision: float,
-    strain_steady_min: float,
-    strain_max: float,
-    strain_window: float | None = None,
-    strain_transient_min: float = 0.0,
     companions: Mapping[str, np.ndarray] | None = None,
 ) -> SteadyState:
     """Steady mean of a running sheared series, its error, and whether the run may stop.
 
-    The steady window (``strain_window`` None) starts at ``strain_transient_min``, or, where
-    that is 0, where the series first reaches the mean of its second half
+    The steady window (the rule's ``strain_window`` None) starts at ``strain_transient_min``,
+    or, where that is 0, where the series first reaches the mean of its second half
     (:func:`first_crossing`); with ``strain_window`` it is the last ``strain_window`` strain
     units, ``strain >= strain[-1] - strain_window`` (to a relative 1e-9), never before
     ``strain_transient_min``. The start is not chosen from the data beyond that: a start
@@ -887,18 +885,9 @@ def steady_state(
         Shape (n,): strictly increasing, equally spaced strain of the samples (dimensionless).
     values
         Shape (n,): the quantity, e.g. sigma_xy (in E*).
-    precision
-        Requested relative error of the mean, > 0 (e.g. 0.05).
-    strain_steady_min
-        Shortest accepted steady window, in strain, >= 0 and <= ``strain_max``.
-    strain_max
-        Strain at which the run stops anyway, > 0.
-    strain_window
-        None: the window from the end of the transient. A number > 0: the last
-        ``strain_window`` strain units (the fixed "last N strain units" choice).
-    strain_transient_min
-        The window never starts before this strain (>= 0): the start-up transient lasts at
-        least this long.
+    rule
+        Its precision, strain_steady_min, strain_max, strain_window and strain_transient_min
+        (:class:`analysis.stoprule.StopRule`, which checks them).
     companions
         Name -> shape (n,): series sampled with ``values`` whose autocorrelation is pooled
         with its own (:func:`mean_errors`; the analysis/jobs.py runs pass N1 and N2 with
@@ -911,25 +900,12 @@ def steady_state(
     Raises
     ------
     ValueError
-        A bad argument (named in the message with its value), ``strain`` not strictly
-        increasing, or arrays not one-dimensional, of different shapes, or holding NaN or inf.
+        ``strain`` not strictly increasing, or arrays not one-dimensional, of different
+        shapes, or holding NaN or inf.
     """
-    precision = _check_positive("precision", precision)
-    strain_steady_min = _check_positive("strain_steady_min", strain_steady_min, allow_zero=True)
-    strain_max = _check_positive("strain_max", strain_max)
-    if strain_steady_min > strain_max:
-        raise ValueError(
-            f"strain_steady_min={strain_steady_min!r}: must not exceed strain_max={strain_max!r}"
-        )
-    if strain_window is not None:
-        strain_window = _check_positive("strain_window", strain_window)
-    strain_transient_min = _check_positive("strain_transient_min", strain_transient_min,
-                                           allow_zero=True)
-    if strain_transient_min + strain_steady_min > strain_max:
-        raise ValueError(
-            f"strain_transient_min={strain_transient_min!r}: plus "
-            f"strain_steady_min={strain_steady_min!r} must not exceed strain_max={strain_max!r}"
-        )
+    precision, strain_steady_min = rule.precision, rule.strain_steady_min
+    strain_window, strain_transient_min = rule.strain_window, rule.strain_transient_min
+    strain_max = rule.strain_max
     strain, values = _series(strain, values)
     others: dict[str, np.ndarray] = {}
     for name, series in (companions or {}).items():

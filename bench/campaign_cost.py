@@ -39,6 +39,7 @@ from analysis.cost import (
 from analysis.io import read_json, read_shear_log, read_timeseries
 from analysis.runtime import QS_ITERATIONS_N_EXPONENT
 from analysis.steady import stress_drops
+from analysis.stoprule import StopRule
 
 REPO = Path(__file__).resolve().parent.parent
 LOOP_PREFIX = "Loop time of "
@@ -277,8 +278,8 @@ def main() -> None:
     sh_m = measured["shear"]
     predicted = [
         stop_strain(r["strain_transient"], r["correlation_strain"], r["rel_std"], n_m, n_m,
-                    sh_m["precision"], sh_m["strain_steady_min"], sh_m["strain_max"],
-                    check=sh_m["strain_restart"], spacing=sh_m["strain_sample"])
+                    StopRule.from_config(sh_m, "shear"), check=sh_m["strain_restart"],
+                    spacing=sh_m["strain_sample"])
         for r in runs
     ]
     print(f"self-check (model at the measured N, precision and strain_max, per run): "

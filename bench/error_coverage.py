@@ -81,6 +81,7 @@ from analysis.steady import (  # noqa: E402
     steady_state,
     steady_stresses,
 )
+from analysis.stoprule import StopRule  # noqa: E402
 
 #: The default campaign's shear stop rule (config/config.yaml).
 RULE = {"precision": 0.05, "strain_steady_min": 2.0, "strain_max": 5.0,
@@ -273,7 +274,7 @@ def section4(rng: np.random.Generator, count: int) -> None:
                 break
         for k in range(every, strain.size + every, every):
             k = min(k, strain.size)
-            v = steady_state(strain[:k], x[:k], **RULE)
+            v = steady_state(strain[:k], x[:k], StopRule(**RULE))
             if v.stop or k == strain.size:
                 results["new"].append(((v.mean - 1.0) / v.sem, v.reason == "precision",
                                        strain[k - 1], v.sem))
@@ -309,12 +310,8 @@ def _new_verdict(frame: pd.DataFrame, attrs: dict) -> tuple[np.ndarray, dict, ob
     """The new stop rule's verdict on a stored series (its own stop_rule attributes)."""
     strain = frame["strain"].to_numpy()
     x = _stresses(frame)
-    rule = attrs["stop_rule"]
-    verdict = steady_state(strain, x["sigma"], precision=rule["precision"],
-                           strain_steady_min=rule["strain_steady_min"],
-                           strain_max=rule["strain_max"], strain_window=rule["strain_window"],
-                           strain_transient_min=rule["strain_transient_min"],
-                           companions={"N1": x["N1"], "N2": x["N2"]})
+    rule = StopRule.from_config(attrs["stop_rule"], "stop_rule")
+    verdict = steady_state(strain, x["sigma"], rule, companions={"N1": x["N1"], "N2": x["N2"]})
     return strain, x, verdict
 
 

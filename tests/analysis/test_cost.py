@@ -26,6 +26,7 @@ from analysis.cost import (
 from analysis.io import read_shear_log
 from analysis.runtime import ADAPT_STEPS_B, QS_ITERATIONS_N_EXPONENT
 from analysis.steady import steady_state
+from analysis.stoprule import StopRule
 
 C = 2.0 / (1000 * 200)  # core-s per particle-step of the synthetic runs
 
@@ -141,32 +142,34 @@ def test_relative_std_of_the_steady_window():
 
 
 def test_stop_strain_by_hand():
+    def rule(steady_min: float, strain_max: float, **extra: float) -> StopRule:
+        return StopRule(0.01, steady_min, strain_max, **extra)
+
     # tau r^2 (N_m / N) / p^2 = 0.5 * 0.04 * (200/200) / 1e-4 = 200 steady strain units
-    assert stop_strain(2.0, 0.5, 0.2, 200, 200, 0.01, 10, 1000) == pytest.approx(202.0)
+    assert stop_strain(2.0, 0.5, 0.2, 200, 200, rule(10, 1000)) == pytest.approx(202.0)
     # 50x the particles: 50x less
-    assert stop_strain(2.0, 0.5, 0.2, 200, 10000, 0.01, 1, 1000) == pytest.approx(6.0)
+    assert stop_strain(2.0, 0.5, 0.2, 200, 10000, rule(1, 1000)) == pytest.approx(6.0)
     # at least strain_steady_min after the transient, at most strain_max
-    assert stop_strain(2.0, 0.5, 0.2, 200, 10000, 0.01, 10, 1000) == pytest.approx(12.0)
-    assert stop_strain(2.0, 0.5, 0.2, 200, 200, 0.01, 10, 100) == pytest.approx(100.0)
+    assert stop_strain(2.0, 0.5, 0.2, 200, 10000, rule(10, 1000)) == pytest.approx(12.0)
+    assert stop_strain(2.0, 0.5, 0.2, 200, 200, rule(10, 100)) == pytest.approx(100.0)
     # the rule checks every 5 strain units
-    assert stop_strain(2.0, 0.5, 0.2, 200, 10000, 0.01, 10, 1000, check=5) == pytest.approx(15)
+    assert stop_strain(2.0, 0.5, 0.2, 200, 10000, rule(10, 1000), check=5) == pytest.approx(15)
     # the correlation strain is at least the target's sample spacing
-    assert stop_strain(0.0, 0.01, 0.2, 200, 200, 0.01, 0, 1e4, spacing=0.05) == pytest.approx(
+    assert stop_strain(0.0, 0.01, 0.2, 200, 200, rule(0, 1e4), spacing=0.05) == pytest.approx(
         20.0)
     # unknown statistics: to strain_max
-    assert stop_strain(np.nan, 0.5, 0.2, 200, 200, 0.01, 10, 100) == 100.0
+    assert stop_strain(np.nan, 0.5, 0.2, 200, 200, rule(10, 100)) == 100.0
     # the target's strain_transient_min holds a short measured transient back
-    assert stop_strain(1.5, 0.5, 0.2, 200, 10000, 0.01, 1, 1000,
-                       transient_min=2.0) == pytest.approx(6.0)
-    assert stop_strain(2.5, 0.5, 0.2, 200, 10000, 0.01, 1, 1000,
-                       transient_min=2.0) == pytest.approx(6.5)
+    held = rule(1, 1000, strain_transient_min=2.0)
+    assert stop_strain(1.5, 0.5, 0.2, 200, 10000, held) == pytest.approx(6.0)
+    assert stop_strain(2.5, 0.5, 0.2, 200, 10000, held) == pytest.approx(6.5)
 
 
 def test_stop_strain_predicts_where_the_stop_rule_stops(rng):
     """An AR(1) stress series (tau, r known) is stopped by the rule near the estimate."""
     rho, spacing, mean, sd, precision = 0.9, 0.01, 1.0, 0.1, 0.01
     tau = (1 + rho) / (1 - rho) * spacing  # g dgamma
-    predicted = stop_strain(0.0, tau, sd / mean, 1, 1, precision, 0.0, 1e9)  # 19 units
+    predicted = stop_strain(0.0, tau, sd / mean, 1, 1, StopRule(precision, 0.0, 1e9))  # 19 units
     stops = []
     for _ in range(5):
         n = int(4 * predicted / spacing)
@@ -175,8 +178,7 @@ def test_stop_strain_predicts_where_the_stop_rule_stops(rng):
         sigma = mean + lfilter([1.0], [1.0, -rho], kicks)
         strain = spacing * np.arange(n)
         for end in range(int(0.25 / spacing), n, int(0.5 / spacing)):
-            verdict = steady_state(strain[:end], sigma[:end], precision=precision,
-                                   strain_steady_min=0.0, strain_max=1e9)
+            verdict = steady_state(strain[:end], sigma[:end], StopRule(precision, 0.0, 1e9))
             if verdict.converged:
                 stops.append(strain[end - 1])
                 break

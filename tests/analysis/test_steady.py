@@ -126,13 +126,13 @@ def test_the_stop_rule_is_pinned_to_the_driver_version():
     bump it (every shear and quasi-static run then reruns) and pin the new verdict here."""
     from analysis.codehash import DRIVER_VERSION
     from analysis.steady import steady_state
+    from analysis.stoprule import StopRule
 
     strain, values = _reference_series()
     # since DRIVER_VERSION 3 the runs pool the error of sigma_xy with N1 and N2
     companions = {"N1": 0.4 + 0.04 * np.sin(53.3 * strain + 2) + 0.03 * np.sin(17.9 * strain),
                   "N2": -0.1 + 0.02 * np.sin(131.1 * strain**1.2)}
-    verdict = steady_state(strain, values, precision=0.05, strain_steady_min=2,
-                           strain_max=5, strain_window=None, strain_transient_min=1.0,
+    verdict = steady_state(strain, values, StopRule(0.05, 2, 5, strain_transient_min=1.0),
                            companions=companions if DRIVER_VERSION >= 3 else None)
     pinned = dict(PINNED_VERDICTS[DRIVER_VERSION])
     message = "the stop rule's verdict changed: bump analysis.codehash.DRIVER_VERSION, pin it"

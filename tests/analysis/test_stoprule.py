@@ -20,6 +20,7 @@ from analysis.steady import (
     steady_state,
     stress_drops,
 )
+from analysis.stoprule import StopRule
 
 #: Strain between samples (config/paper.yaml samples every 0.02-0.05 strain units).
 DGAMMA = 0.02
@@ -70,7 +71,7 @@ def first_stop(
     """Apply the stop rule as a run would, every ``every`` samples; the first stop and its k."""
     for k in range(every, strain.size + every, every):
         k = min(k, strain.size)
-        result = steady_state(strain[:k], values[:k], **kwargs)
+        result = steady_state(strain[:k], values[:k], StopRule(**kwargs))
         if result.stop:
             return result, k
     raise AssertionError("the rule never stopped, not even at the end of the series")
@@ -126,7 +127,7 @@ def test_start_up_transient_error_and_correlation(amplitude, decay, tau, sd):
     sem_ratio, corr_ratio = [], []
     for seed in SEEDS:
         strain, values, rho = start_up(seed, n, amplitude, decay, tau, sd)
-        res = steady_state(strain, values, precision=1e-3, strain_steady_min=1.0, strain_max=100.0)
+        res = steady_state(strain, values, StopRule(1e-3, 1.0, 100.0))
         exact_sem = sd * np.sqrt(g_exact(rho) / res.n_samples)
         left = amplitude * decay * np.exp(-res.strain_transient / decay) / res.strain_steady
         assert left < 0.5 * exact_sem
@@ -181,7 +182,7 @@ def test_slow_drift_never_converges(seed):
     reliable error) or as a drift between the halves: the run goes on to strain_max."""
     strain = DGAMMA * np.arange(5001)
     values = 1.0 + 3e-4 * strain + np.random.default_rng(seed).normal(0.0, 0.01, strain.size)
-    result = steady_state(strain, values, **RULE)
+    result = steady_state(strain, values, StopRule(**RULE))
     assert abs(result.drift_z) > DRIFT_Z_MAX or not result.reliable
     assert result.n_eff < 20 or abs(result.drift_z) > DRIFT_Z_MAX
     assert (result.reason, result.converged, result.stop) == ("strain_max", False, True)
@@ -215,8 +216,7 @@ def test_window_start_is_not_chosen_from_the_data():
     bump = 0.2 * np.exp(-(((strain - 1.2) / 0.5) ** 2))
     for seed in range(3):
         values = 1.0 + bump + ar1(np.random.default_rng(seed), strain.size, 0.8, 0.03)
-        result = steady_state(strain, values, precision=0.05, strain_steady_min=2.0,
-                              strain_max=5.0, strain_transient_min=1.0)
+        result = steady_state(strain, values, StopRule(0.05, 2.0, 5.0, strain_transient_min=1.0))
         assert result.strain_transient == pytest.approx(1.0)
 
 
@@ -230,8 +230,8 @@ def test_companions_share_the_statistical_inefficiency():
               "N2": -0.2 + ar1(rng, strain.size, 0.95, 0.05)}
     rule = {"precision": 0.05, "strain_steady_min": 2.0, "strain_max": 10.0,
             "strain_transient_min": 1.0}
-    pooled = steady_state(strain, sigma, companions=others, **rule)
-    alone = steady_state(strain, sigma, **rule)
+    pooled = steady_state(strain, sigma, StopRule(**rule), companions=others)
+    alone = steady_state(strain, sigma, StopRule(**rule))
     start = round(1.0 / DGAMMA)
     errors = steady.mean_errors({"sigma": sigma[start:]} | {k: v[start:] for k, v in
                                                             others.items()})
@@ -260,7 +260,7 @@ def test_stationary_series_stops_on_precision(seed):
 
 def test_short_series_keeps_running():
     strain, values, _ = start_up(0, 200, 0.5, 0.4, 0.05, 0.05)  # 4 strain units
-    result = steady_state(strain, values, **RULE)
+    result = steady_state(strain, values, StopRule(**RULE))
     assert (result.reason, result.stop, result.converged) == ("running", False, False)
     assert np.isfinite(result.sem) and result.strain_steady < RULE["strain_steady_min"]
 
@@ -268,10 +268,10 @@ def test_short_series_keeps_running():
 @pytest.mark.parametrize("n", [0, 1, MIN_STOP_SAMPLES - 1])
 def test_too_few_samples_is_not_an_error(n):
     strain = np.linspace(0.0, 1.0, n) if n > 1 else np.zeros(n)
-    result = steady_state(strain, np.ones(n), **RULE)
+    result = steady_state(strain, np.ones(n), StopRule(**RULE))
     assert (result.reason, result.stop, result.converged) == ("running", False, False)
     assert np.isnan(result.sem)
-    at_max = steady_state(strain + 100.0, np.ones(n), **RULE) if n else None
+    at_max = steady_state(strain + 100.0, np.ones(n), StopRule(**RULE)) if n else None
     if at_max is not None:
         assert (at_max.reason, at_max.stop, at_max.converged) == ("strain_max", True, False)
 
@@ -279,7 +279,7 @@ def test_too_few_samples_is_not_an_error(n):
 def test_strain_max_reached_within_rounding():
     strain = np.linspace(0.0, 100.0 - 1e-12, 101)
     values = 1.0 + 0.01 * strain  # drifting: never converged
-    result = steady_state(strain, values, **RULE)
+    result = steady_state(strain, values, StopRule(**RULE))
     assert (result.reason, result.stop) == ("strain_max", True)
 
 
@@ -287,7 +287,7 @@ def test_fixed_window_is_the_last_strain_units(rng):
     """strain_window=80 on a 100-strain run is the old steady_average(strain >= 20)."""
     strain = np.linspace(0.0, 100.0, 5001)
     values = 2.0 + ar1(rng, strain.size, 0.6, 0.1)
-    result = steady_state(strain, values, strain_window=80.0, **RULE)
+    result = steady_state(strain, values, StopRule(**RULE, strain_window=80.0))
     old = steady_average(strain, values, 20.0)
     assert result.strain_transient == pytest.approx(20.0)
     assert result.strain_steady == pytest.approx(80.0)
@@ -300,13 +300,13 @@ def test_fixed_window_is_the_last_strain_units(rng):
 def test_prefix_determinism(k):
     """The first k samples decide alike twice, and alike when read back in two pieces."""
     strain, values, _ = start_up(4, 3000, 0.5, 0.4, 0.05, 0.05)
-    first = steady_state(strain[:k], values[:k], **RULE)
-    again = steady_state(strain[:k].copy(), values[:k].copy(), **RULE)
+    first = steady_state(strain[:k], values[:k], StopRule(**RULE))
+    again = steady_state(strain[:k].copy(), values[:k].copy(), StopRule(**RULE))
     half = k // 2
     resumed = steady_state(
         np.concatenate([strain[:half], strain[half:k]]),
         np.concatenate([values[:half], values[half:k]]),
-        **RULE,
+        StopRule(**RULE),
     )
     # repr round-trips floats exactly and shows NaN (which is unequal to itself) alike
     assert repr(first) == repr(again) == repr(resumed)
@@ -379,18 +379,18 @@ def test_bad_rule_arguments(change, name):
     strain = np.linspace(0.0, 10.0, 100)
     value = next(iter(change.values()))
     with pytest.raises(ValueError, match=f"^{re.escape(f'{name}={value!r}:')}"):
-        steady_state(strain, np.ones(100), **{**RULE, **change})
+        steady_state(strain, np.ones(100), StopRule(**{**RULE, **change}))
 
 
 def test_bad_arrays():
     strain = np.linspace(0.0, 10.0, 100)
     with pytest.raises(ValueError, match=re.escape("shapes {'strain': (100,), 'values': (99,)} "
                                                    "do not satisfy")):
-        steady_state(strain, np.ones(99), **RULE)
+        steady_state(strain, np.ones(99), StopRule(**RULE))
     backwards = strain.copy()
     backwards[50] = backwards[49]
     with pytest.raises(ValueError, match=r"strain\[50\]"):
-        steady_state(backwards, np.ones(100), **RULE)
+        steady_state(backwards, np.ones(100), StopRule(**RULE))
 
 
 @pytest.mark.parametrize(
@@ -419,7 +419,7 @@ def test_window_never_includes_the_elastic_loading(seed):
     strain = np.arange(n) * 1e-3
     values = np.minimum(np.arange(n) / rise, 1.0) + 0.4 * rng.standard_normal(n)
     assert steady.first_crossing(values) <= rise + 20
-    result = steady_state(strain, values, precision=0.5, strain_steady_min=0.1, strain_max=1.0)
+    result = steady_state(strain, values, StopRule(0.5, 0.1, 1.0))
     assert result.strain_transient >= strain[steady.first_crossing(values)]
     assert abs(result.mean - 1.0) < 3 * result.sem
 
@@ -437,9 +437,8 @@ def test_window_starts_no_earlier_than_strain_transient_min():
     rng = np.random.default_rng(7)
     strain = np.arange(3000) * 1e-3
     values = np.minimum(1.0, 0.85 + 0.075 * strain) + 0.3 * rng.standard_normal(strain.size)
-    free = steady_state(strain, values, precision=0.5, strain_steady_min=0.5, strain_max=3.0)
-    held = steady_state(strain, values, precision=0.5, strain_steady_min=0.5, strain_max=3.0,
-                        strain_transient_min=2.0)
+    free = steady_state(strain, values, StopRule(0.5, 0.5, 3.0))
+    held = steady_state(strain, values, StopRule(0.5, 0.5, 3.0, strain_transient_min=2.0))
     assert held.strain_transient == pytest.approx(2.0, abs=1e-3)
     assert held.strain_transient >= free.strain_transient
     assert abs(held.mean - 1.0) < 3 * held.sem
@@ -448,5 +447,46 @@ def test_window_starts_no_earlier_than_strain_transient_min():
 def test_strain_transient_min_must_leave_room_for_the_window():
     with pytest.raises(ValueError, match=r"^strain_transient_min=1\.5: plus "
                        r"strain_steady_min=1\.0 must not exceed strain_max=2\.0$"):
-        steady_state(np.arange(20.0), np.ones(20), precision=0.1, strain_steady_min=1.0,
-                     strain_max=2.0, strain_transient_min=1.5)
+        StopRule(0.1, 1.0, 2.0, strain_transient_min=1.5)
+
+
+# --------------------------------------------------------------------------------------------
+# The rule's settings
+# --------------------------------------------------------------------------------------------
+
+
+def test_stop_rule_round_trips_through_the_launcher_options():
+    """The rule a config section makes is the rule the job reads back from its options."""
+    import argparse
+
+    section = {"precision": 0.05, "strain_steady_min": 2, "strain_max": 5,
+               "strain_window": None, "strain_transient_min": 1.0, "strain_sample": 0.02}
+    rule = StopRule.from_config(section, "shear")
+    assert rule == StopRule(0.05, 2.0, 5.0, None, 1.0)
+    parser = argparse.ArgumentParser()
+    StopRule.add_arguments(parser)
+    assert StopRule.from_args(parser.parse_args(rule.launcher_args())) == rule
+    windowed = StopRule(0.1 + 0.2, 1.0, 10.0, strain_window=3.0)  # 0.30000000000000004
+    assert StopRule.from_args(parser.parse_args(windowed.launcher_args())) == windowed
+    assert windowed.attrs() == {"precision": 0.1 + 0.2, "strain_steady_min": 1.0,
+                                "strain_max": 10.0, "strain_window": 3.0,
+                                "strain_transient_min": 0.0}
+
+
+@pytest.mark.parametrize(
+    ("section", "fragments"),
+    [
+        ({"precision": 0.05, "strain_steady_min": 6, "strain_max": 5},
+         ["config key 'shear.strain_steady_min' = 6.0", "must not exceed",
+          "config key 'shear.strain_max' = 5.0"]),
+        ({"precision": 0.05, "strain_steady_min": 2, "strain_max": 5, "strain_window": 5},
+         ["config key 'shear.strain_window' = 5.0", "must be smaller than"]),
+        ({"precision": -1, "strain_steady_min": 2, "strain_max": 5},
+         ["config key 'shear.precision' = -1.0", "must be finite and > 0"]),
+    ],
+)
+def test_stop_rule_from_config_names_the_config_keys(section, fragments):
+    with pytest.raises(ValueError) as error:
+        StopRule.from_config(section, "shear")
+    for fragment in fragments:
+        assert fragment in str(error.value)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from analysis import codehash, runtime
 from analysis.figure_names import FIGURE_NAMES
+from analysis.stoprule import StopRule
 
 
 def path_number(x):
@@ -29,24 +30,7 @@ def check_config(cfg):
                 f"config key 'nearfield.{key}' has phi {extra} not in 'phi' {sorted(phis)}"
             )
     for section in ("shear", "quasistatic"):
-        stop = cfg[section]
-        if stop["strain_steady_min"] > stop["strain_max"]:
-            raise ValueError(
-                f"config key '{section}.strain_steady_min' = {stop['strain_steady_min']} must "
-                f"not exceed '{section}.strain_max' = {stop['strain_max']}"
-            )
-        if stop["strain_transient_min"] + stop["strain_steady_min"] > stop["strain_max"]:
-            raise ValueError(
-                f"config key '{section}.strain_transient_min' = {stop['strain_transient_min']}"
-                f" plus '{section}.strain_steady_min' = {stop['strain_steady_min']} must not "
-                f"exceed '{section}.strain_max' = {stop['strain_max']}"
-            )
-        window = stop["strain_window"]
-        if window is not None and window >= stop["strain_max"]:
-            raise ValueError(
-                f"config key '{section}.strain_window' = {window} must be smaller than "
-                f"'{section}.strain_max' = {stop['strain_max']}"
-            )
+        StopRule.from_config(cfg[section], section)
 
 
 check_config(config)
@@ -70,6 +54,9 @@ LOGS = f"logs/{CAMPAIGN}"
 BENCH = f"benchmarks/{CAMPAIGN}"
 SHEAR = config["shear"]
 QUASISTATIC = config["quasistatic"]
+# the stop rules (checked in check_config); the strain between their checks is each run's plan
+SHEAR_STOP = StopRule.from_config(SHEAR, "shear")
+QUASISTATIC_STOP = StopRule.from_config(QUASISTATIC, "quasistatic")
 JOBS = config["jobs"]
 RATE_UNITS = SHEAR["rate_units"]
 PHIS = sorted(path_number(p) for p in config["phi"])
@@ -85,20 +72,6 @@ def rates_for(law, nearfield="none"):
     if nearfield != "none":
         rates = [r for r in rates if r >= config["nearfield"]["lowest_rate"] * (1 - 1e-9)]
     return [path_number(r) for r in sorted(rates, reverse=True)]
-
-
-def stop_rule_args(section):
-    """Launcher options of the stop rule of a config section (shear or quasistatic); the
-    strain between its checks is the run's plan, made when the job starts."""
-    args = [
-        "--precision", section["precision"],
-        "--strain-steady-min", section["strain_steady_min"],
-        "--strain-max", section["strain_max"],
-        "--strain-transient-min", section["strain_transient_min"],
-    ]
-    if section["strain_window"] is not None:
-        args += ["--strain-window", section["strain_window"]]
-    return args
 
 
 def job_args(*args, **variables):
@@ -481,7 +454,7 @@ def quasistatic_params(wildcards, input):
         "--start", input.packing, "--h5", f"{run_dir}/stress.h5",
         "--attrs", json.dumps(attrs),
         "--plan", json.dumps(quasistatic_plan_request(wildcards, input)),
-        "--code-hash", CODE_HASH["quasistatic"], *stop_rule_args(QUASISTATIC),
+        "--code-hash", CODE_HASH["quasistatic"], *QUASISTATIC_STOP.launcher_args(),
         data_in=input.packing,
         law=law_args(wildcards.law),
         inputs=INPUTS,
@@ -511,7 +484,7 @@ def shear_params(wildcards, input):
         "shear", "--input", f"{INPUTS}/in.shear", "--outdir", run_dir,
         "--start", input.start, "--h5", f"{run_dir}/stress.h5",
         "--attrs", json.dumps(attrs), "--plan", json.dumps(shear_plan_request(wildcards, input)),
-        "--code-hash", CODE_HASH["shear"], *stop_rule_args(SHEAR),
+        "--code-hash", CODE_HASH["shear"], *SHEAR_STOP.launcher_args(),
         data_in=input.start,
         law=law_args(wildcards.law),
         nearfield=nearfield_args(wildcards.nearfield),
