@@ -78,6 +78,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from analysis import grid
 from analysis.runtime import ADAPT_STEPS_B, QS_ITERATIONS_N_EXPONENT
 from analysis.stoprule import StopRule
 
@@ -354,14 +355,9 @@ def quasistatic_table(runs: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
 
 
 def flow_points(config: Mapping[str, Any]) -> list[tuple[str, str, float]]:
-    """(law, nearfield, phi) of every flow curve of a config (nearfield ``mu<mu>`` as in
-    the workflow's paths)."""
-    points = [(law, "none", float(phi)) for law, phi in product(config["laws"], config["phi"])]
-    nf = config["nearfield"]
-    points += [(nf["law"], "ehd", float(phi)) for phi in nf["ehd_phi"]]
-    points += [(nf["law"], f"mu{mu:g}", float(phi)) for mu, phi in product(nf["mu"],
-                                                                           nf["mu_phi"])]
-    return points
+    """(law, nearfield, phi) of every flow curve of a config (:func:`analysis.grid.flow_curves`,
+    phi as a number)."""
+    return [(law, nearfield, float(phi)) for law, nearfield, phi in grid.flow_curves(config)]
 
 
 def stiffness_step(row: Mapping[str, Any]) -> float:
@@ -415,12 +411,9 @@ def campaign_core_hours(
     rows = []
     for law, nearfield, phi in flow_points(config):
         G = _modulus(moduli, law, phi)
-        lowest = config["nearfield"].get("lowest_rate", 0.0) if nearfield != "none" else 0.0
-        for rate in shear.get("law_rates", {}).get(law, shear["rates"]):
-            if rate < lowest * (1 - 1e-9):
-                continue  # the near-field series stop at nearfield.lowest_rate
-            rate_estar = rate * G if shear["rate_units"] == "G" else rate
-            rate_G = rate if shear["rate_units"] == "G" else rate / G
+        for rate in map(float, grid.curve_rates(config, law, nearfield)):
+            rate_estar = grid.rate_estar(rate, G, shear["rate_units"])
+            rate_G = grid.rate_g(rate, G, shear["rate_units"])
             m = nearest_measured(measured, law, nearfield, phi, rate_G)
             dt = min(stiffness_step(m), shear["strain_step_max"] / rate_estar)
             if upper:

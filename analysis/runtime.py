@@ -27,6 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from analysis import grid
+
 #: Seconds of a job outside its LAMMPS loops: Python, LAMMPS and plugin start-up, set-up,
 #: output (default campaign: 0.72-1.28 s per shear run, median 0.91 s).
 START_SECONDS = 1.0
@@ -253,7 +255,7 @@ def shear_plan(config: Mapping[str, Any], law: str, nearfield: str, rate: float,
     and ``jobs`` sections), at ``rate`` in ``rate_units`` (G: eta_s gdot / G; Estar)."""
     shear = config["shear"]
     modulus = modulus_of(modulus_file, "the run's rate and time step")
-    rate_estar = rate * modulus if rate_units == "G" else rate
+    rate_estar = grid.rate_estar(rate, modulus, rate_units)
     chosen = shear_integrator(config, law, nearfield, rate_estar, seed, modulus_file, previous)
     seconds = shear_job_seconds(config, rate_estar, nearfield, seed, modulus_file, previous,
                                 integrator=chosen)

@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from analysis import grid
 from analysis.lammps_plugin import open_lammps
 from analysis.steady import block_sem
 
@@ -132,12 +133,12 @@ def shear(lmp, integrator: str, dt: float, rate: float, steps: int, every: int |
 
 def packing_file(key: str, phi: float) -> Path:
     """Seed 1's packing of the default campaign at (law, phi)."""
-    return RESULTS / "packings" / f"law~{key}" / "seed~1" / f"phi~{phi:g}" / "packing.data"
+    return RESULTS / grid.path(grid.PACKING, law=key, seed=1, phi=phi)
 
 
 def modulus_file(key: str, phi: float) -> Path:
     """The default campaign's modulus G (seed mean of its statics) at (law, phi)."""
-    return RESULTS / "statics" / f"law~{key}" / f"phi~{phi:g}" / "modulus.json"
+    return RESULTS / grid.path(grid.MODULUS, law=key, phi=phi)
 
 
 def require_campaign_files() -> None:

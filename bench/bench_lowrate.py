@@ -51,6 +51,7 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from quasistatic_stage import loop_cpu_seconds  # noqa: E402
 
+from analysis import grid  # noqa: E402
 from analysis.io import read_timeseries  # noqa: E402
 from analysis.lammps_plugin import open_lammps  # noqa: E402
 from analysis.provenance import cpu_model  # noqa: E402
@@ -105,13 +106,13 @@ def machine_line() -> str:
 
 def campaign_files(project: Path, key: str, phi: float) -> dict[str, Path]:
     results = project / "results" / "default"
-    where = Path(f"law~{key}") / f"phi~{phi:g}" / "seed~1"
+    at = {"law": key, "phi": phi, "seed": 1}
     return {
-        "packing": results / "packings" / f"law~{key}" / "seed~1" / f"phi~{phi:g}"
-        / "packing.data",
-        "modulus": results / "statics" / f"law~{key}" / f"phi~{phi:g}" / "modulus.json",
-        "quasistatic": results / "quasistatic" / where / "stress.h5",
-        "quasistatic_log": project / "logs" / "default" / "quasistatic" / where / "lammps.log",
+        "packing": results / grid.path(grid.PACKING, **at),
+        "modulus": results / grid.path(grid.MODULUS, **at),
+        "quasistatic": results / grid.path(grid.QS_DIR, **at) / "stress.h5",
+        "quasistatic_log": project / "logs" / "default" / grid.path(grid.QS_DIR, **at)
+        / "lammps.log",
     }
 
 

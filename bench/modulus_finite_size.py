@@ -52,6 +52,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from analysis.grid import path_number  # noqa: E402
 from analysis.provenance import cpu_model  # noqa: E402
 
 INPUTS = ROOT / "lammps_inputs"
@@ -67,11 +68,6 @@ def shown(path: Path) -> str:
         return str(path.relative_to(ROOT))
     except ValueError:
         return ".../" + "/".join(path.parts[-2:])
-
-
-def fmt(x: float) -> str:
-    """The campaign's spelling of a number in paths (workflow/rules/common.smk)."""
-    return format(float(x), ".6g")
 
 
 def law_args(law: str) -> str:
@@ -217,7 +213,7 @@ def campaign_check(records: list[dict], results: Path, law: str) -> list[str]:
     for record in records:
         for point in record["points"]:
             theirs = (results / f"packings/law~{law}/seed~{record['seed']}"
-                      / f"phi~{fmt(point['phi'])}/packing.data")
+                      / f"phi~{path_number(point['phi'])}/packing.data")
             if not theirs.is_file():
                 continue
             a, b = read_lammps_data(point["data"]), read_lammps_data(theirs)
@@ -264,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
                         help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     config = yaml.safe_load(args.config.read_text())
-    args.phi = [fmt(p) for p in args.phi]
+    args.phi = [path_number(p) for p in args.phi]
 
     if args.worker:
         record = worker(args.worker[0], args.worker[1], args.law, args.phi, config,

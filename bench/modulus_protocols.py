@@ -78,6 +78,7 @@ sys.path.insert(0, str(ROOT))
 from analysis.campaign import even_part  # noqa: E402
 from analysis.elastic import ElasticConstants, elastic_constants  # noqa: E402
 from analysis.errors import TooFewPointsError  # noqa: E402
+from analysis.grid import path_number  # noqa: E402
 from analysis.io import read_statics_protocol  # noqa: E402
 from analysis.lammps_plugin import open_lammps  # noqa: E402
 from analysis.provenance import cpu_model  # noqa: E402
@@ -102,11 +103,6 @@ def shown(path: Path) -> str:
         return str(path.relative_to(ROOT))
     except ValueError:
         return ".../" + "/".join(path.parts[-2:])
-
-
-def fmt(x: float) -> str:
-    """The campaign's spelling of a number in paths (workflow/rules/common.smk)."""
-    return format(float(x), ".6g")
 
 
 def law_args(law: str) -> str:
@@ -330,7 +326,7 @@ def main(argv: list[str] | None = None) -> int:
         print(line, file=out, flush=True)
 
     config = yaml.safe_load(args.config.read_text())
-    laws, phis, seeds = config["laws"], [fmt(p) for p in config["phi"]], config["seeds"]
+    laws, phis, seeds = config["laws"], [path_number(p) for p in config["phi"]], config["seeds"]
     statics = config["statics"]
     ftol_rel = float(statics.get("ftol_rel", config["packing"]["ftol_rel"]))
     rattlers = int(statics["rattler_contacts"])
@@ -479,7 +475,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{'r0/G-1':>9} {'s':>5}")
         for key, group in beyond.groupby(["law", "phi", "seed"], sort=False):
             t0 = time.perf_counter()
-            ref = Reference(refs[(key[0], fmt(key[1]), key[2])], key[0], ftol_rel, workdir)
+            ref = Reference(refs[(key[0], path_number(key[1]), key[2])], key[0], ftol_rel, workdir)
             ref.relax(tight_ftol_rel)
             tight, tight0 = lr_moduli(ref.constants(rattlers)), lr_moduli(ref.constants(0))
             for mode in group["mode"]:

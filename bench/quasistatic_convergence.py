@@ -80,6 +80,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from analysis.grid import path_number  # noqa: E402
 from analysis.io import read_table, read_timeseries  # noqa: E402
 
 INPUTS = ROOT / "lammps_inputs"
@@ -131,11 +132,6 @@ def law_args(law: str) -> str:
     return "piecewise" if law == "piecewise" else f"power {law.removeprefix('power')}"
 
 
-def fmt(x: float) -> str:
-    """The campaign's spelling of a number in paths: 0.80 -> '0.8'."""
-    return format(float(x), ".6g")
-
-
 def atom_count(data: Path) -> int | None:
     """The atom count of a LAMMPS data file (its header's "N atoms" line)."""
     with data.open() as handle:
@@ -171,7 +167,7 @@ def launch_command(run: Run, stop: dict) -> list[str]:
              "relax": relax, "variant": run.variant}
     return [
         sys.executable, "-m", "analysis.launcher", "--log", str(run.outdir / "lammps.log"),
-        "--describe", f"quasi-static {run.law} phi={fmt(run.phi)} seed={run.seed}"
+        "--describe", f"quasi-static {run.law} phi={path_number(run.phi)} seed={run.seed}"
         f" {run.variant}", "quasistatic",
         "--input", str(INPUTS / "in.quasistatic"), "--outdir", str(run.outdir),
         "--start", str(run.packing), "--h5", str(run.outdir / "stress.h5"),
@@ -220,7 +216,7 @@ def run_jobs(runs: list[Run], stop: dict, parallel: int, reuse: bool) -> None:
                       "wall_s": time.monotonic() - start, "returncode": proc.returncode}
         if proc.returncode != 0:
             message = (run.outdir / "launcher.err").read_text().strip()
-            print(f"# FAILED: {run.law} phi={fmt(run.phi)} seed={run.seed} {run.variant}:"
+            print(f"# FAILED: {run.law} phi={path_number(run.phi)} seed={run.seed} {run.variant}:"
                   f" {message}", flush=True)
         (run.outdir / "cost.json").write_text(json.dumps(run.result))
 
@@ -278,7 +274,7 @@ def make_packing(law: str, seed: int, phi: float, workdir: Path, notes: list) ->
 
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     base = workdir / "packings"
-    target = base / f"law~{law}" / f"seed~{seed}" / f"phi~{fmt(phi)}" / "packing.data"
+    target = base / f"law~{law}" / f"seed~{seed}" / f"phi~{path_number(phi)}" / "packing.data"
     if target.exists():
         return target
     start = time.monotonic()
@@ -294,15 +290,16 @@ def make_packing(law: str, seed: int, phi: float, workdir: Path, notes: list) ->
     phis = sorted(float(p) for p in config["phi"] if float(p) <= phi + 1e-12)
     start_file = ls
     for p in phis:  # each phi from the one below it, as rule compress does
-        out = base / f"law~{law}" / f"seed~{seed}" / f"phi~{fmt(p)}" / "packing.data"
+        out = base / f"law~{law}" / f"seed~{seed}" / f"phi~{path_number(p)}" / "packing.data"
         if not out.exists():
             out.parent.mkdir(parents=True, exist_ok=True)
             command = [sys.executable, "-m", "analysis.launcher",
                        "--log", str(out.parent / "compress.log"),
-                       "--describe", f"compression {law} seed {seed} phi {fmt(p)}", "compress",
+                       "--describe", f"compression {law} seed {seed} phi {path_number(p)}",
+                       "compress",
                        "--input", str(INPUTS / "in.compress"), "--var", "inputs", str(INPUTS),
                        "--var", "data_in", str(start_file), "--var", "law", law_args(law),
-                       "--var", "target", fmt(p), "--var", "data_out", str(out),
+                       "--var", "target", path_number(p), "--var", "data_out", str(out),
                        "--var", "dphi", str(config["packing"]["dphi"]),
                        "--var", "ftol_rel", str(config["packing"]["ftol_rel"])]
             subprocess.run(command, cwd=ROOT, check=True)
@@ -312,7 +309,7 @@ def make_packing(law: str, seed: int, phi: float, workdir: Path, notes: list) ->
 
 
 def packing_for(args: argparse.Namespace, law: str, seed: int, notes: list) -> Path:
-    path = (args.packings / f"law~{law}" / f"seed~{seed}" / f"phi~{fmt(args.phi)}"
+    path = (args.packings / f"law~{law}" / f"seed~{seed}" / f"phi~{path_number(args.phi)}"
             / "packing.data")
     if path.exists():
         return path
@@ -433,7 +430,7 @@ def print_transient(runs: list[Run], campaign: list[Run], tables: Path, law: str
         return
     same = []
     for r in campaign:
-        theirs = (tables.parent / "quasistatic" / f"law~{law}" / f"phi~{fmt(phi)}"
+        theirs = (tables.parent / "quasistatic" / f"law~{law}" / f"phi~{path_number(phi)}"
                   / f"seed~{r.seed}" / "stress.h5")
         if theirs.exists() and "series" in r.result:
             frame, attrs = read_timeseries(theirs)
@@ -460,14 +457,14 @@ def state_point(args: argparse.Namespace, law: str, variants: tuple, comparisons
     for seed in args.seeds:
         packing = packing_for(args, law, seed, notes)
         for variant in variants:
-            outdir = (args.workdir / f"law~{law}" / f"phi~{fmt(args.phi)}" / f"seed~{seed}"
+            outdir = (args.workdir / f"law~{law}" / f"phi~{path_number(args.phi)}" / f"seed~{seed}"
                       / variant.replace("/", "_"))
             runs.append(Run(law, args.phi, seed, variant, outdir, packing))
     run_jobs(runs, stop, args.jobs, args.reuse)
     for run in runs:
         read_run(run)
     by_variant = {v: [r for r in runs if r.variant == v] for v in variants}
-    print(f"\n## {law}, phi = {fmt(args.phi)}, seeds {', '.join(map(str, args.seeds))}"
+    print(f"\n## {law}, phi = {path_number(args.phi)}, seeds {', '.join(map(str, args.seeds))}"
           f" (packings: {shown(runs[0].packing.parent.parent.parent)})")
     print("per run (transient, window, end: strain; iter/step: relaxation iterations per"
           " strain step; fmax/ftol: largest net force after a step / tolerance):")
@@ -559,7 +556,7 @@ def dynamic_route(tables: Path) -> None:
             npts = str(int(f["n_points"])) if math.isfinite(float(f["n_points"])) else "-"
         if not held.empty:
             chi2 += f"/{float(held.iloc[0]['chi2_red']):.2g}"
-        print(f"{law:>9} {fmt(phi):>4} {sy:10.3e} {100 * ey / sy:5.1f} {' '.join(cells)}"
+        print(f"{law:>9} {path_number(phi):>4} {sy:10.3e} {100 * ey / sy:5.1f} {' '.join(cells)}"
               f" {mono:>4} {fit_text:>34} {npts:>2} {inside:>3} {z:+6.1f} {chi2:>15}  {note}")
     print(f"ratio falling at every lower rate: {n_mono} of {len(qs)} curves; free-yield 95%"
           f" interval contains the quasi-static sigma_y: {n_in} of {n_rows} curves with a fit;"

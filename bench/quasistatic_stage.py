@@ -36,7 +36,7 @@ from scipy import stats
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from analysis import runtime  # noqa: E402
+from analysis import grid, runtime  # noqa: E402
 from analysis.io import read_timeseries  # noqa: E402
 from analysis.provenance import cpu_model  # noqa: E402
 
@@ -47,7 +47,7 @@ SPEEDUP_MIN, P_MIN, Z_MAX = 3.0, 0.01, 3.5
 
 
 def run_folder(kind: str, law: str, phi: float, seed: int) -> Path:
-    return Path(kind) / f"law~{law}" / f"phi~{phi:g}" / f"seed~{seed}"
+    return Path(kind) / f"law~{law}" / f"phi~{grid.path_number(phi)}" / f"seed~{seed}"
 
 
 def digest(path: Path) -> str:
@@ -78,10 +78,9 @@ def campaign_runs(project: Path, campaign: str) -> pd.DataFrame:
         bench = pd.read_csv(project / "benchmarks" / campaign / where / "lammps.tsv", sep="\t")
         frame, attrs = read_timeseries(project / "results" / campaign / where / "stress.h5")
         versions = attrs["versions"]
-        packing = (project / "results" / campaign / "packings" / f"law~{record['law']}"
-                   / f"seed~{record['seed']}" / f"phi~{record['phi']:g}" / "packing.data")
-        statics = (project / "results" / campaign / "statics" / f"law~{record['law']}"
-                   / f"phi~{record['phi']:g}" / "modulus.json")
+        at = {"law": record["law"], "seed": record["seed"], "phi": float(record["phi"])}
+        packing = project / "results" / campaign / grid.path(grid.PACKING, **at)
+        statics = project / "results" / campaign / grid.path(grid.MODULUS, **at)
         contrast = (json.loads(statics.read_text())["G"]
                     * runtime.packing_stability(statics, int(record["seed"])))
         rows.append({**{k: record[k] for k in KEYS},

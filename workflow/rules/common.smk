@@ -5,14 +5,10 @@ import sys
 from itertools import product
 from pathlib import Path
 
-from analysis import codehash, runtime
+from analysis import codehash, grid, runtime
 from analysis.figure_names import FIGURE_NAMES
+from analysis.grid import path_number
 from analysis.stoprule import StopRule
-
-
-def path_number(x):
-    """The one spelling of a number in paths and wildcards: 0.8 and 0.80 -> '0.8'."""
-    return format(float(x), ".6g")
 
 
 def check_config(cfg):
@@ -62,16 +58,6 @@ RATE_UNITS = SHEAR["rate_units"]
 PHIS = sorted(path_number(p) for p in config["phi"])
 SEEDS = [str(s) for s in config["seeds"]]
 LAWS = list(config["laws"])
-
-
-def rates_for(law, nearfield="none"):
-    """The rates of a law, highest first (with chain_rates each starts from the previous one);
-    a near-field series stops at nearfield.lowest_rate (it runs forward Euler, whose cost per
-    strain unit grows as 1 / rate)."""
-    rates = SHEAR["law_rates"].get(law, SHEAR["rates"])
-    if nearfield != "none":
-        rates = [r for r in rates if r >= config["nearfield"]["lowest_rate"] * (1 - 1e-9)]
-    return [path_number(r) for r in sorted(rates, reverse=True)]
 
 
 def job_args(*args, **variables):
@@ -133,25 +119,6 @@ def nearfield_args(nearfield):
     return f"mu {nearfield.removeprefix('mu')}"
 
 
-def flow_grid():
-    """Every shear run as a dict of wildcards: the plain flow curves and the near-field series."""
-    runs = [
-        dict(law=law, nearfield="none", phi=phi) for law, phi in product(LAWS, PHIS)
-    ]
-    nf = config["nearfield"]
-    runs += [dict(law=nf["law"], nearfield="ehd", phi=path_number(p)) for p in nf["ehd_phi"]]
-    runs += [
-        dict(law=nf["law"], nearfield=f"mu{path_number(mu)}", phi=path_number(p))
-        for mu, p in product(nf["mu"], nf["mu_phi"])
-    ]
-    return [
-        dict(run, rate=rate, seed=seed)
-        for run in runs
-        for rate in rates_for(run["law"], run["nearfield"])
-        for seed in SEEDS
-    ]
-
-
 # ---- path patterns (Paramspace style: one folder level per grid axis)
 
 
@@ -169,14 +136,12 @@ def benched(path):
     return path.replace(RESULTS, BENCH, 1)
 
 
-PACKING_LS = res("packings/seed~{seed}/ls.data")
-PACKING = res("packings/law~{law}/seed~{seed}/phi~{phi}/packing.data")
-STATICS_DIR = res("statics/law~{law}/phi~{phi}/seed~{seed}")
-MODULUS = res("statics/law~{law}/phi~{phi}/modulus.json")
-QS_DIR = res("quasistatic/law~{law}/phi~{phi}/seed~{seed}")
-RUN_DIR = res(
-    f"shear/law~{{law}}/nearfield~{{nearfield}}/phi~{{phi}}/rate_{RATE_UNITS}~{{rate}}/seed~{{seed}}"
-)
+PACKING_LS = res(grid.PACKING_LS)
+PACKING = res(grid.PACKING)
+STATICS_DIR = res(grid.STATICS_DIR)
+MODULUS = res(grid.MODULUS)
+QS_DIR = res(grid.QS_DIR)
+RUN_DIR = res(grid.run_dir(RATE_UNITS))
 TABLES = res("tables")
 FIGURES = res("figures")
 
@@ -212,7 +177,7 @@ def all_figures():
 
 def shear_start(wildcards):
     """The start configuration: the quiescent packing, or the end of the next higher rate."""
-    rates = rates_for(wildcards.law, wildcards.nearfield)
+    rates = grid.curve_rates(config, wildcards.law, wildcards.nearfield)
     i = rates.index(wildcards.rate)
     if SHEAR["chain_rates"] and i > 0:
         previous = RUN_DIR.format(**{**dict(wildcards), "rate": rates[i - 1]})
@@ -357,7 +322,7 @@ def all_moduli():
 
 
 def all_run_files(name):
-    return [f"{RUN_DIR.format(**run)}/{name}" for run in flow_grid()]
+    return [f"{RUN_DIR.format(**run)}/{name}" for run in grid.flow_runs(config)]
 
 
 # ---- what decides each LAMMPS job's result besides its input files: a param of wildcards

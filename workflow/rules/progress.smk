@@ -14,7 +14,7 @@ LAMMPS_RULES = {
     "compress": (lambda: statics_points(), None),
     "statics": (lambda: statics_points(), None),
     "quasistatic": (lambda: statics_points(), quasistatic_seconds),
-    "shear": (lambda: flow_grid(), shear_seconds),
+    "shear": (lambda: grid.flow_runs(config), shear_seconds),
 }
 
 
