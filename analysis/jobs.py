@@ -264,7 +264,7 @@ def run_shear(session: Session, args: argparse.Namespace,
     dt = session.value("dt")
     variables = {name: values[0] for name, *values in args.var if values}
     adaptive = args.planned.get("integrator", variables.get("integrator")) == "adaptive"
-    chunk = max(1, math.ceil(args.chunk_strain / (rate * dt) - 1e-9))
+    steps_per_chunk = max(1, math.ceil(args.chunk_strain / (rate * dt) - 1e-9))
     nmax = math.ceil(args.rule.strain_max / (rate * dt) - 1e-9)
     start, step0 = time.monotonic(), session.step
     strain_done = 0.0
@@ -295,7 +295,7 @@ def run_shear(session: Session, args: argparse.Namespace,
                                                   args.rule.strain_max), ".17g"))
             session("run 1000000000")
         else:
-            session(f"run {min(chunk, nmax - session.step)}")
+            session(f"run {min(steps_per_chunk, nmax - session.step)}")
 
     verdict = None
     if resumed:
@@ -386,7 +386,7 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
         session(relax_step)
         rows.append(_qs_sample(session, 0, 0.0))
         _check_relaxed(session, 0, 0.0)
-    chunk = max(1, round(args.chunk_strain / dgamma))
+    steps_per_chunk = max(1, round(args.chunk_strain / dgamma))
     nmax = math.ceil(args.rule.strain_max / dgamma - 1e-9)
     start, k0 = time.monotonic(), len(rows) - 1
     # a resumed run judges its checkpoint's samples first: killed after its last checkpoint,
@@ -399,7 +399,7 @@ def run_quasistatic(session: Session, args: argparse.Namespace,
                 _reread(session, args)
             session(relax_setup)  # renewed per chunk, so that a resumed run sets up alike
             first = k + 1
-            for k in range(first, min(first - 1 + chunk, nmax) + 1):
+            for k in range(first, min(first - 1 + steps_per_chunk, nmax) + 1):
                 session("change_box all xy delta $(v_dgamma*ly) remap")
                 if session.value("xy") > 0.5 * session.value("lx"):
                     # the same lattice, tilted back by one box length: nothing moves

@@ -122,7 +122,7 @@ def nearfield_args(nearfield):
 # ---- path patterns (Paramspace style: one folder level per grid axis)
 
 
-def res(path):
+def results_path(path):
     """A path under the campaign's results."""
     return f"{RESULTS}/{path}"
 
@@ -136,14 +136,14 @@ def benched(path):
     return path.replace(RESULTS, BENCH, 1)
 
 
-PACKING_LS = res(grid.PACKING_LS)
-PACKING = res(grid.PACKING)
-STATICS_DIR = res(grid.STATICS_DIR)
-MODULUS = res(grid.MODULUS)
-QS_DIR = res(grid.QS_DIR)
-RUN_DIR = res(grid.run_dir(RATE_UNITS))
-TABLES = res("tables")
-FIGURES = res("figures")
+PACKING_LS = results_path(grid.PACKING_LS)
+PACKING = results_path(grid.PACKING)
+STATICS_DIR = results_path(grid.STATICS_DIR)
+MODULUS = results_path(grid.MODULUS)
+QS_DIR = results_path(grid.QS_DIR)
+RUN_DIR = results_path(grid.run_dir(RATE_UNITS))
+TABLES = results_path("tables")
+FIGURES = results_path("figures")
 
 
 
