@@ -266,7 +266,7 @@ MODELS: Mapping[str, _Model] = MappingProxyType(
         "contacts": _Model(("Z_c", "prefactor", "phi_c", "exponent"), _contacts),
         "overlap": _Model(("prefactor", "phi_c"), _overlap),
         "herschel_bulkley": _Model(("yield", "k", "m"), _offset_power),
-        "master_curve": _Model(("offset", "k", "m"), _offset_power),
+        "master_curve": _Model(("yield", "k", "m"), _offset_power),
     }
 )
 
@@ -638,13 +638,14 @@ def _fit_offset_power(
     offset: float | None,
     x_name: str,
 ) -> FitResult:
+    """The fit of y = offset + k x^m, the offset free (None) or held (``yield_fixed``)."""
     free = ([0] if offset is None else []) + [1, 2]
     x, y, s = _prepare(x, y, sigma, len(free), model, x_name)
     nonpositive = x[x <= 0]
     if nonpositive.size:
         raise ValueError(f"{x_name}={nonpositive.tolist()!r}: must be positive")
     if offset is not None:
-        require_finite(offset, "offset")
+        require_finite(offset, "yield_fixed")
     x_ref = float(np.exp(np.mean(np.log(x))))
     u = x / x_ref
     w = _weights(y, s)
@@ -769,11 +770,11 @@ def fit_master_curve(
     x: np.ndarray,
     y: np.ndarray,
     sigma: np.ndarray | None = None,
-    offset: float | None = None,
-    offset_err: float | None = None,
+    yield_fixed: float | None = None,
+    yield_fixed_err: float | None = None,
     scatter: str | None = None,
 ) -> FitResult:
-    """Fit a master curve y = offset + k x^m (e.g. sigma/sigma_y = 1 + k (eta_s gdot/G)^m).
+    """Fit a master curve y = yield + k x^m (e.g. sigma/sigma_y = 1 + k (eta_s gdot/G)^m).
 
     Parameters
     ----------
@@ -783,11 +784,12 @@ def fit_master_curve(
         Shape (n,): reduced stresses (quantity / sigma_y).
     sigma
         Shape (n,): standard deviations of y, or None.
-    offset
-        Hold the offset fixed (1 for sigma / sigma_y); free (>= 0) by default.
-    offset_err
-        Standard error of the held offset, propagated into k and m as
-        :func:`fit_herschel_bulkley` does for ``yield_fixed_err``.
+    yield_fixed
+        Hold the yield, the reduced curve's offset, fixed (1 for sigma / sigma_y); free
+        (>= 0) by default.
+    yield_fixed_err
+        Standard error of the held yield, propagated into k and m as
+        :func:`fit_herschel_bulkley` does.
     scatter
         None, or a collapse scatter added in quadrature to every point's error:
         ``"absolute"``, sqrt(sigma_i^2 + s^2) (s in units of y), or ``"relative"``,
@@ -802,7 +804,7 @@ def fit_master_curve(
     Returns
     -------
     FitResult
-        Model ``master_curve``; free parameters (offset, k, m) or (k, m); ``scatter`` holds s
+        Model ``master_curve``; free parameters (yield, k, m) or (k, m); ``scatter`` holds s
         and ``chi2_red_errors`` the reduced chi-square with the points' own errors.
 
     Raises
@@ -810,13 +812,13 @@ def fit_master_curve(
     As :func:`fit_herschel_bulkley`; ValueError for ``scatter`` without ``sigma`` or not one
     of :data:`SCATTER_FORMS`.
     """
-    if offset_err is not None and offset is None:
-        raise ValueError(f"offset_err={offset_err!r}: needs offset")
+    if yield_fixed_err is not None and yield_fixed is None:
+        raise ValueError(f"yield_fixed_err={yield_fixed_err!r}: needs yield_fixed")
     if scatter is not None and scatter not in SCATTER_FORMS:
         raise ValueError(f"scatter={scatter!r}: one of {SCATTER_FORMS} or None")
     if scatter is not None and sigma is None:
         raise ValueError(f"scatter={scatter!r}: needs sigma")
-    result = _fit_offset_power("master_curve", x, y, sigma, offset, "x")
+    result = _fit_offset_power("master_curve", x, y, sigma, yield_fixed, "x")
     extra = 0.0
     if scatter is not None:
         xx = np.asarray(x, dtype=float)
@@ -833,13 +835,13 @@ def fit_master_curve(
             if extra == 0.0 or converged:
                 break
             result = _fit_offset_power("master_curve", x, y, np.hypot(base, extra * shape),
-                                       offset, "x")
+                                       yield_fixed, "x")
         if extra > 0.0:
             sigma = np.hypot(base, extra * shape)
         own = float(np.sum(((result.predict(xx) - yy) / base) ** 2) / result.dof)
         result = dataclasses.replace(result, scatter=extra, chi2_red_errors=own)
-    return _propagate_held_offset(result, "master_curve", x, y, sigma, offset, offset_err, "x",
-                                  "offset_err")
+    return _propagate_held_offset(result, "master_curve", x, y, sigma, yield_fixed,
+                                  yield_fixed_err, "x", "yield_fixed_err")
 
 
 def _scatter_for_unit_chi2(residual: np.ndarray, sigma: np.ndarray, shape: np.ndarray,

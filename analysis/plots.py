@@ -419,8 +419,8 @@ def _draw_curve(ax: Axes, data: pd.DataFrame, quantity: str, fit: pd.Series | No
                 quasistatic: float = float("nan")) -> None:
     """Seed-mean points of one curve (ordered rates hollow), its HB fit (dashed when its
     yield is the quasi-static one, dash-dotted when free) and its quasi-static value."""
-    values = tbl._quantity_values(data, quantity)
-    std = tbl._quantity_values(data, quantity, "_std")
+    values = tbl.quantity_values(data, quantity)
+    std = tbl.quantity_values(data, quantity, "_std")
     ordered = data["ordered"].astype(bool).to_numpy()
     plain = ~ordered
     drawn = _errorbar(ax, data["rate_Estar"][plain], values[plain], std[plain],
@@ -704,7 +704,7 @@ def _master_figure(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame, fits_master: 
             title = LAW_LABELS.get(law, law)
             rows = master[(master["law"] == law) & (master["nearfield"] == "none")]
             if len(rows):
-                source = tbl._combined_source(rows["yield_source"].to_numpy())
+                source = tbl.combined_source(rows["yield_source"].to_numpy())
                 title = f"{title}, {_SOURCE_TITLES.get(source, source)}"
             ax.set_title(title, fontsize="small")
     _figure_legend(fig, axes[0, 0])

@@ -152,7 +152,7 @@ def require_columns(frame: pd.DataFrame, columns: Iterable[str], what: str = "ta
         raise KeyError(f"{what} lacks column(s) {missing}")
 
 
-def _quantity_values(frame: pd.DataFrame, quantity: str, suffix: str = "") -> np.ndarray:
+def quantity_values(frame: pd.DataFrame, quantity: str, suffix: str = "") -> np.ndarray:
     """Values of sigma, N1 or -N2 (sign applied to the value, not to _std/_err/_sem)."""
     if quantity.startswith("-"):
         column = quantity[1:] + suffix
@@ -527,8 +527,8 @@ def _curve_points(group: pd.DataFrame, quantity: str, rate_G_max: float | None =
     covers (the window, or the highest rate taken when widened; NaN: every rate)."""
     usable = group[~group["ordered"].astype(bool)].sort_values("rate_Estar")
     x = usable["rate_Estar"].to_numpy(dtype=float)
-    y = _quantity_values(usable, quantity)
-    err = _quantity_values(usable, quantity, "_err")
+    y = quantity_values(usable, quantity)
+    err = quantity_values(usable, quantity, "_err")
     keep = np.isfinite(x) & np.isfinite(y) & (x > 0)
     top = np.nan
     if rate_G_max is not None:
@@ -821,8 +821,8 @@ def master_data(
         part = merged[[c for c in columns if c in merged.columns]].copy()
         part["quantity"] = quantity
         sigma_y = merged["sigma_y"].to_numpy()
-        value = _quantity_values(merged, quantity)
-        err = _quantity_values(merged, quantity, "_err")
+        value = quantity_values(merged, quantity)
+        err = quantity_values(merged, quantity, "_err")
         relative_y = merged["sigma_y_err"].to_numpy() / sigma_y
         part["y"] = value / sigma_y
         part["y_err"] = np.sqrt(err**2 + (value * relative_y) ** 2) / sigma_y
@@ -871,7 +871,7 @@ def _reduced_quasistatic_yield(lookup: dict[tuple, pd.Series], law: str, phis: n
     return mean, stderr, dof
 
 
-def _combined_source(sources: np.ndarray) -> str:
+def combined_source(sources: np.ndarray) -> str:
     """``"quasistatic"`` or ``"free"`` when every curve of a fit used it, else ``"mixed"``."""
     found = set(sources.tolist())
     return found.pop() if len(found) == 1 else "mixed"
@@ -955,34 +955,30 @@ def fits_master(
                 fast = group["rate_G"].to_numpy(dtype=float) > window
             used = keep & ~fast
             x, y, err = x[used], y[used], err[used]
-            offset, offset_err = (1.0, None) if quantity == "sigma" else (None, None)
-            offset_dof = np.inf
+            held, held_err = (1.0, None) if quantity == "sigma" else (None, None)
+            held_dof = np.inf
             if quantity != "sigma" and set(group["yield_source"]) == {"quasistatic"}:
-                held = _reduced_quasistatic_yield(
+                reduced = _reduced_quasistatic_yield(
                     lookup, key[0], np.unique(group["phi"].to_numpy()[used]), quantity)
-                if held is not None:
-                    offset, offset_err, offset_dof = held
+                if reduced is not None:
+                    held, held_err, held_dof = reduced
             result = None
             reason = ""
             try:
                 _require_points(x, y, min_points)
-                result = _weighted_fit(fit_master_curve, x, y, err, offset=offset,
-                                       offset_err=offset_err,
+                result = _weighted_fit(fit_master_curve, x, y, err, yield_fixed=held,
+                                       yield_fixed_err=held_err,
                                        scatter=scatter if _all_positive(err) else None)
             except FitError as error:
                 reason = str(error)
-            record = _fit_record(result, ("offset", "k", "m"), reason)
+            record = _fit_record(result, ("yield", "k", "m"), reason)
             record["scatter"] = result.scatter if result is not None else np.nan
             record["chi2_red_errors"] = result.chi2_red_errors if result is not None else np.nan
-            if offset_err is not None:  # the held value's 95% interval
-                low, high = held_interval(offset, offset_err, offset_dof)
-                record |= {"offset": offset, "offset_lo": float(low), "offset_hi": float(high)}
-            for suffix in ("", "_lo", "_hi"):
-                record[f"yield{suffix}"] = record.pop(f"offset{suffix}")
-            if result is not None and "offset" in result.at_bound:
-                record["reason"] = record["reason"].replace("offset", "yield")
+            if held_err is not None:  # the held value's 95% interval
+                low, high = held_interval(held, held_err, held_dof)
+                record |= {"yield": held, "yield_lo": float(low), "yield_hi": float(high)}
             row = dict(zip([*keys, "quantity"], key, strict=True)) | {"scaling": scaling}
-            row["yield_source"] = _combined_source(group["yield_source"].to_numpy())
+            row["yield_source"] = combined_source(group["yield_source"].to_numpy())
             row |= record
             row["n_phi"] = int(np.unique(group["phi"].to_numpy()[used]).size)
             row["n_rate_cut"] = int(np.sum(fast))

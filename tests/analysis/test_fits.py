@@ -134,7 +134,7 @@ def test_master_curve_fixed_offset(rng, offset, k, m):
     x = np.logspace(-7, -2, 12)
     y_true = offset + k * x**m
     sd = 0.03 * y_true
-    result = fit_master_curve(x, y_true + rng.normal(0.0, sd), sd, offset=1.0)
+    result = fit_master_curve(x, y_true + rng.normal(0.0, sd), sd, yield_fixed=1.0)
     assert result.names == ("k", "m")
     assert_covers(result, {"k": k, "m": m})
 
@@ -145,7 +145,7 @@ def test_master_curve_free_offset(rng, offset, k, m):
     y_true = offset + k * x**m
     sd = 0.03 * y_true
     result = fit_master_curve(x, y_true + rng.normal(0.0, sd), sd)
-    assert_covers(result, {"offset": offset, "k": k, "m": m})
+    assert_covers(result, {"yield": offset, "k": k, "m": m})
 
 
 def test_experimental_master_curve():
@@ -242,9 +242,9 @@ def test_fit_result_is_frozen(rng):
          FitError, "sigma must be positive and finite; bad entries [0.0] at [1]"),
         (lambda: fit_herschel_bulkley([1e-3, 1e-2, 1e-1], [1, 2, 3, 4]), ValueError,
          "shapes {'rate': (3,), 'y': (4,)} do not satisfy: rate and y of shape (n,)"),
-        (lambda: fit_master_curve([1e-3, 1e-2, 1e-1], [1, 2, 3], offset=1.0), None, ""),
-        (lambda: fit_master_curve([1e-3, 1e-2, 1e-1], [1, 2, 3], offset=np.nan), ValueError,
-         "offset=nan: must be finite"),
+        (lambda: fit_master_curve([1e-3, 1e-2, 1e-1], [1, 2, 3], yield_fixed=1.0), None, ""),
+        (lambda: fit_master_curve([1e-3, 1e-2, 1e-1], [1, 2, 3], yield_fixed=np.nan), ValueError,
+         "yield_fixed=nan: must be finite"),
         (lambda: fit_phi_power_law([0.7, 0.8, 0.9], [0.1, 0.2, 0.3]), TooFewPointsError,
          "phi_power_law: 3 points for 3 free parameters (need at least 4)"),
         (lambda: fit_phi_power_law([0.7, 0.8, 0.9], [0.1, 0.2, 0.3], exponent=1.0,
@@ -313,13 +313,13 @@ def test_master_curve_scatter_recovers_a_known_scatter(form):
     scatters, hits, hits_plain = [], 0, 0
     for _ in range(60):
         y = y_true + rng.normal(0.0, np.hypot(sd, extra))
-        fit = fit_master_curve(x, y, sd, offset=1.0, scatter=form)
+        fit = fit_master_curve(x, y, sd, yield_fixed=1.0, scatter=form)
         assert fit.chi2_red == pytest.approx(1.0, rel=1e-6)
         assert fit.chi2_red_errors > 20.0 and fit.birge == pytest.approx(1.0)
         scatters.append(fit.scatter)
         low, high = fit.interval("m")
         hits += low <= 0.5 <= high
-        plain = fit_master_curve(x, y, sd, offset=1.0)
+        plain = fit_master_curve(x, y, sd, yield_fixed=1.0)
         assert plain.scatter == 0.0 and plain.chi2_red > 20.0
         low, high = plain.interval("m")
         hits_plain += low <= 0.5 <= high
@@ -327,7 +327,7 @@ def test_master_curve_scatter_recovers_a_known_scatter(form):
     assert hits / 60 >= 0.9
     assert hits_plain / 60 >= 0.8  # the Birge ratio widens the fit without the term too
     # no scatter beyond the errors: none is added
-    exact = fit_master_curve(x, y_true + 0.5 * rng.normal(0.0, sd), sd, offset=1.0,
+    exact = fit_master_curve(x, y_true + 0.5 * rng.normal(0.0, sd), sd, yield_fixed=1.0,
                              scatter=form)
     assert exact.scatter == 0.0 and exact.chi2_red < 1.0
 

@@ -501,7 +501,7 @@ def test_fits_master_holds_normal_stress_yields_at_the_quasistatic_mean(statics,
     data = data[(data["law"] == "power3") & (data["nearfield"] == "none")
                 & (data["quantity"] == "N1") & ~data["ordered"].astype(bool)]
     exact = fit_master_curve(data["x"].to_numpy(), data["y"].to_numpy(),
-                             data["y_err"].to_numpy(), offset=held["yield"],
+                             data["y_err"].to_numpy(), yield_fixed=held["yield"],
                              scatter=tables.MASTER_SCATTER)
     assert exact.get("k") == pytest.approx(held["k"], rel=1e-9)
     low, high = exact.ci95[exact.names.index("k")]
