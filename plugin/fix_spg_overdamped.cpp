@@ -604,6 +604,25 @@ void FixSPGOverdamped::hold_box()
 }
 
 /* ----------------------------------------------------------------------
+   D = H H_force^-1 - I (row-major 3x3, upper triangular): the affine map of
+   the box since the forces were evaluated, x - x_force = D del for a
+   separation del of the forces' box; 0 without shear
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::affine_since_forces(double *dmat) const
+{
+  for (int k = 0; k < 9; k++) dmat[k] = 0.0;
+  if (!shear) return;
+  const double *h = domain->h, *g = h_inv_force;
+  dmat[0] = h[0] * g[0] - 1.0;
+  dmat[1] = h[0] * g[5] + h[5] * g[1];
+  dmat[2] = h[0] * g[4] + h[5] * g[3] + h[4] * g[2];
+  dmat[4] = h[1] * g[1] - 1.0;
+  dmat[5] = h[1] * g[3] + h[3] * g[2];
+  dmat[8] = h[2] * g[2] - 1.0;
+}
+
+/* ----------------------------------------------------------------------
    affine step: keep the fractional coordinates the atoms had in the box of
    the forces, in the box fix deform has just set (one step dt h_rate later;
    a flip in between changes only the representation of the same lattice).

@@ -116,6 +116,8 @@ class FixSPGOverdamped : public Fix {
   void store_hold();
   void stream_velocity(const double *, double *);
   void hold_box();
+  void affine_since_forces(double *dmat) const;
+  static void block_inverse(const double *b, double a, double *w);
   double mean_radius();
 };
 

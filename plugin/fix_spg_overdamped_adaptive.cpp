@@ -142,21 +142,8 @@ void FixSPGOverdamped::adaptive_preconditioner(double a)
   auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
   const bool full = jacobian == JACOBIAN_FULL;
   double *pinv = cg_work + 15 * cg_nmax;
-  for (int i = 0; i < atom->nlocal; i++) {
-    const double *blk = full ? pair->elastic_abs_block(i) : pair->normal_block(i);
-    const double xx = 1.0 + a * blk[0], yy = 1.0 + a * blk[1], zz = 1.0 + a * blk[2];
-    const double yz = a * blk[3], xz = a * blk[4], xy = a * blk[5];
-    const double cxx = yy * zz - yz * yz, cyy = xx * zz - xz * xz, czz = xx * yy - xy * xy;
-    const double cyz = xy * xz - xx * yz, cxz = xy * yz - yy * xz, cxy = xz * yz - zz * xy;
-    const double dinv = 1.0 / (xx * cxx + xy * cxy + xz * cxz);
-    double *w = pinv + 6 * i;
-    w[0] = cxx * dinv;
-    w[1] = cyy * dinv;
-    w[2] = czz * dinv;
-    w[3] = cyz * dinv;
-    w[4] = cxz * dinv;
-    w[5] = cxy * dinv;
-  }
+  for (int i = 0; i < atom->nlocal; i++)
+    block_inverse(full ? pair->elastic_abs_block(i) : pair->normal_block(i), a, pinv + 6 * i);
 }
 
 /* ----------------------------------------------------------------------
@@ -327,16 +314,8 @@ void FixSPGOverdamped::adaptive_step()
   }
   if (jacobian == JACOBIAN_FULL) pair->store_elastic_contacts();
   // F_n: the forces' box to this one is the last affine step
-  double dprev[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  if (shear) {
-    const double *h = domain->h, *g = h_inv_force;
-    dprev[0] = h[0] * g[0] - 1.0;
-    dprev[1] = h[0] * g[5] + h[5] * g[1];
-    dprev[2] = h[0] * g[4] + h[5] * g[3] + h[4] * g[2];
-    dprev[4] = h[1] * g[1] - 1.0;
-    dprev[5] = h[1] * g[3] + h[3] * g[2];
-    dprev[8] = h[2] * g[2] - 1.0;
-  }
+  double dprev[9];
+  affine_since_forces(dprev);
   adaptive_shift(dprev, fn);
   for (int i = 0; i < nlocal; i++)
     for (int k = 0; k < 3; k++)

@@ -65,7 +65,7 @@ using namespace LAMMPS_NS;
    inverse of the symmetric 3x3 block I + a B (B: xx yy zz yz xz xy), by cofactors
 ------------------------------------------------------------------------- */
 
-static void block_inverse(const double *b, double a, double *w)
+void FixSPGOverdamped::block_inverse(const double *b, double a, double *w)
 {
   const double xx = 1.0 + a * b[0], yy = 1.0 + a * b[1], zz = 1.0 + a * b[2];
   const double yz = a * b[3], xz = a * b[4], xy = a * b[5];
@@ -116,38 +116,20 @@ void FixSPGOverdamped::implicit_velocity(double *u)
       if (!(mask[i] & groupbit)) vec[3 * i + 0] = vec[3 * i + 1] = vec[3 * i + 2] = 0.0;
   };
 
-  // u from the previous step's velocities: v - v_stream(x), v_stream = h_rate lamda + h_ratelo
+  // u from the previous step's velocities: v - v_stream(x)
   const double *x = atom->x[0];
   const double *v = atom->v[0];
-  if (shear) {
-    const double *hr = domain->h_rate, *hrl = domain->h_ratelo, *hi = domain->h_inv;
-    const double *lo = domain->boxlo;
-    for (int i = 0; i < nlocal; i++) {
-      const double d0 = x[3 * i] - lo[0], d1 = x[3 * i + 1] - lo[1], d2 = x[3 * i + 2] - lo[2];
-      const double l0 = hi[0] * d0 + hi[5] * d1 + hi[4] * d2;
-      const double l1 = hi[1] * d1 + hi[3] * d2;
-      const double l2 = hi[2] * d2;
-      u[3 * i + 0] = v[3 * i + 0] - (hr[0] * l0 + hr[5] * l1 + hr[4] * l2 + hrl[0]);
-      u[3 * i + 1] = v[3 * i + 1] - (hr[1] * l1 + hr[3] * l2 + hrl[1]);
-      u[3 * i + 2] = v[3 * i + 2] - (hr[2] * l2 + hrl[2]);
-    }
-  } else {
-    for (int k = 0; k < n3; k++) u[k] = v[k];
+  double stream[3] = {0.0, 0.0, 0.0};
+  for (int i = 0; i < nlocal; i++) {
+    if (shear) stream_velocity(x + 3 * i, stream);
+    for (int k = 0; k < 3; k++) u[3 * i + k] = v[3 * i + k] - stream[k];
   }
   restrict_to_group(u);
   // b = M (f - K (x - x_force)), r = b - (I + a K) u: the affine step since the forces,
   // x - x_force = D del for every contact's separation del in the forces' box, D = H
   // H_force^-1 - I (upper triangular; 0 without shear); one pass for K (a u + D del)
-  double dmat[9] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  if (shear) {
-    const double *h = domain->h, *g = h_inv_force;
-    dmat[0] = h[0] * g[0] - 1.0;
-    dmat[1] = h[0] * g[5] + h[5] * g[1];
-    dmat[2] = h[0] * g[4] + h[5] * g[3] + h[4] * g[2];
-    dmat[4] = h[1] * g[1] - 1.0;
-    dmat[5] = h[1] * g[3] + h[3] * g[2];
-    dmat[8] = h[2] * g[2] - 1.0;
-  }
+  double dmat[9];
+  affine_since_forces(dmat);
   pair->normal_stiffness_affine(u, a / mobility, dmat, q);
   for (int k = 0; k < n3; k++) r[k] = mobility * f[k];
   restrict_to_group(r);
