@@ -49,6 +49,7 @@ import numpy as np
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_integrator import setup as integrator_setup  # noqa: E402
 from quasistatic_stage import loop_cpu_seconds  # noqa: E402
 
 from analysis import grid  # noqa: E402
@@ -130,23 +131,10 @@ def require(project: Path) -> None:
 
 
 def setup(lmp, law: str, data: Path, skin: float, replicate: bool = False) -> None:
-    lmp.commands_string(f"""
-        units lj
-        atom_style sphere
-        boundary p p p
-        atom_modify map array
-        pair_style spg {law}
-        read_data {data}
-        change_box all triclinic
-        pair_coeff * *
-        neighbor {skin} bin
-        neigh_modify delay 0 every 1 check yes
-        compute pv all pressure NULL virial
-        variable sxy equal -c_pv[4]
-        variable n1 equal -(c_pv[1]-c_pv[2])
-        variable n2 equal -(c_pv[2]-c_pv[3])
-        thermo 0
-        """)
+    """bench_integrator's set-up (triclinic), with the neighbour skin of the integrator and
+    (``replicate``) the packing replicated 4 x 4 x 3."""
+    integrator_setup(lmp, law, data, triclinic=True)
+    lmp.command(f"neighbor {skin} bin")
     if replicate:
         lmp.command("replicate 4 4 3")
 
