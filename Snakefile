@@ -15,6 +15,10 @@ validate(config, "workflow/schemas/config.schema.yaml")
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/paths.smk"
+include: "workflow/rules/inputs.smk"
+include: "workflow/rules/resources.smk"
+include: "workflow/rules/params.smk"
 include: "workflow/rules/packing.smk"
 include: "workflow/rules/statics.smk"
 include: "workflow/rules/quasistatic.smk"

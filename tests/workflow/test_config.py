@@ -195,7 +195,7 @@ LAW_NAMES = {
 
 
 def _plugin_accepts(law: str) -> bool:
-    """Whether ``pair_style spg`` takes the law as the workflow passes it (common.smk,
+    """Whether ``pair_style spg`` takes the law as the workflow passes it (params.smk,
     law_args: 'power2' -> 'power 2')."""
     words = "piecewise" if law == "piecewise" else f"power {law.removeprefix('power')}"
     lmp = open_lammps()

@@ -2,9 +2,11 @@
 # written when a run starts, and the summary or the pointer to the logs when it ends
 # (analysis/summary.py). The line itself is brought up to date by the launcher at the end of
 # every LAMMPS job (`--progress` in LAUNCH, common.smk).
+from pathlib import Path
+
 from snakemake.io import apply_wildcards
 
-from analysis import progress, summary
+from analysis import grid, progress, runtime, summary
 
 PROGRESS = f"{LOGS}/progress.txt"
 
