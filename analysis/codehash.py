@@ -36,8 +36,9 @@ JOB_SCRIPTS = {
 }
 
 #: Bumped by hand when the Python that drives the LAMMPS runs or decides where they stop
-#: changes a result (analysis/jobs.py, analysis/steady.py's stop rule, analysis/runtime.py's
-#: chunks and integrator choice); tests/analysis/test_steady.py pins the estimator to it.
+#: changes a result (analysis/jobs.py, analysis/stoprule.py and the estimator of
+#: analysis/steady.py, analysis/runtime.py's chunks and integrator choice);
+#: tests/analysis/test_steady.py pins the stop rule's verdict to it.
 DRIVER_VERSION = 3
 
 _INCLUDE = re.compile(r"\$\{inputs\}/([A-Za-z0-9_.-]+)")

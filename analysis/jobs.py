@@ -10,7 +10,7 @@ K`` on K ranks) drives LAMMPS through its Python module, with the SPG plugin loa
   relaxed reference state (``--elastic``: a JSON record, :func:`analysis.elastic.to_record`);
 - ``shear`` runs the set-up of ``in.shear`` and then the constant-rate shear in chunks of
   ``--chunk-strain``: after each chunk a checkpoint, a progress line and the stop rule
-  (:func:`analysis.steady.steady_state` on sigma_xy); at the end the end state and the HDF5
+  (:func:`analysis.stoprule.steady_state` on sigma_xy); at the end the end state and the HDF5
   time series with the stop rule's verdict;
 - ``quasistatic`` runs the set-up of ``in.quasistatic`` and then athermal quasi-static shear:
   affine tilt steps of ``dgamma`` (the tilt flipped by one box length when it passes half of
@@ -46,11 +46,11 @@ from typing import Any
 import numpy as np
 
 from analysis import checkpoint, elastic, runtime
+from analysis.drops import stress_drops
 from analysis.io import read_lammps_arrays, write_json, write_text, write_timeseries
 from analysis.lammps_plugin import open_lammps
 from analysis.provenance import software_versions
-from analysis.steady import SteadyState, steady_state, stress_drops
-from analysis.stoprule import StopRule
+from analysis.stoprule import SteadyState, StopRule, steady_state
 
 JOBS = ("compress", "statics", "shear", "quasistatic")
 

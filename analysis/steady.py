@@ -13,10 +13,11 @@ error by a small-sample Student factor t_{0.975, dof} / 1.96 (dof = n_eff / 2 fo
 3 n_eff / 4 for the three stresses of a run, n_eff = n / g effectively independent samples),
 so that mean +- 1.96 sem is a 95% interval even on windows of a few effective samples. The
 stresses of one run (sigma, N1, N2) share one statistical inefficiency, from their mean
-autocorrelation. The stop rule (:func:`steady_state`), the flow table (:func:`steady_stresses`)
-and the quasi-static table (:func:`analysis.campaign.quasistatic_record`) all use it. An error
-is *reliable* when n_eff >= :data:`MIN_EFFECTIVE_SAMPLES` and the Flyvbjerg-Petersen blocking
-curve has reached its plateau at it (:func:`blocking_plateau`).
+autocorrelation. The stop rule (:func:`analysis.stoprule.steady_state`), the flow table
+(:func:`steady_stresses`) and the quasi-static table
+(:func:`analysis.campaign.quasistatic_record`) all use it. An error is *reliable* when
+n_eff >= :data:`MIN_EFFECTIVE_SAMPLES` and the Flyvbjerg-Petersen blocking curve has reached
+its plateau at it (:func:`blocking_plateau`).
 
 Why (``bench/error_coverage.out``): the errors of DRIVER_VERSION 2 were about half the
 scatter between seeds. On the default campaign's windows (150-250 samples at g of 15-60,
@@ -37,23 +38,12 @@ which grows with k until the blocks are longer than the correlation time and the
 The block size used is the smallest B satisfying the criterion of Lee, Needs & Towler
 (Phys. Rev. B 84, 115119 (2011)), B^3 > 2 n (s_k / s_0)^4.
 
-Stop rule
----------
-:func:`steady_state` decides, from the time series written so far, whether a sheared run may stop:
-it is *converged* when the error of the steady mean is below a requested fraction ``precision``
-of the mean, the error is reliable (at least :data:`MIN_EFFECTIVE_SAMPLES` effective samples,
-the blocking plateau), the steady window is at least ``strain_steady_min`` strain units long,
-and the two halves of the window agree (no drift, :data:`DRIFT_Z_MAX`); it *stops* when
-converged or when the run has reached ``strain_max``, where it keeps its honest (large) error.
-The decision is a pure function of the arrays, so a resumed run decides exactly as an
-uninterrupted one.
-
-The window starts at ``strain_transient_min`` (where that is 0, at the first crossing of the
-second half's mean, :func:`first_crossing`). Chodera's criterion (J. Chem. Theory Comput. 12,
-1799 (2016), ``pymbar.timeseries.detect_equilibration``: the start maximising (n - t0) /
-g(t0), :func:`detect_transient`), which the rule used before, picks the start where g happens
-to be low and so biases the error low; it is kept for comparison, as is
-:func:`statistical_inefficiency`, pymbar's g.
+The stop rule (:mod:`analysis.stoprule`) and the quasi-static tables use these errors; the
+stress drops of a quasi-static series are in :mod:`analysis.drops`. Chodera's criterion
+(J. Chem. Theory Comput. 12, 1799 (2016), ``pymbar.timeseries.detect_equilibration``: the
+start maximising (n - t0) / g(t0), :func:`detect_transient`), which the stop rule used
+before, picks the start where g happens to be low and so biases the error low; it is kept
+for comparison, as is :func:`statistical_inefficiency`, pymbar's g.
 """
 
 from __future__ import annotations
@@ -68,8 +58,6 @@ from analysis.errors import require_finite
 
 if TYPE_CHECKING:  # pandas is not imported at run time: the LAMMPS jobs start faster without it
     import pandas as pd
-
-    from analysis.stoprule import StopRule
 
 #: Default minimum number of samples in a steady window.
 MIN_SAMPLES = 16
@@ -112,7 +100,8 @@ class SteadyAverage:
     sem_reliable: bool
 
 
-def _as_1d(name: str, values: object) -> np.ndarray:
+def as_1d(name: str, values: object) -> np.ndarray:
+    """``values`` as a one-dimensional, finite float array (ValueError naming ``name``)."""
     array = np.asarray(values, dtype=float)
     if array.ndim != 1:
         shapes = {name: array.shape}
@@ -121,10 +110,10 @@ def _as_1d(name: str, values: object) -> np.ndarray:
     return array
 
 
-def _series(strain: object, values: object) -> tuple[np.ndarray, np.ndarray]:
+def as_series(strain: object, values: object) -> tuple[np.ndarray, np.ndarray]:
     """``strain`` and ``values`` as one-dimensional, finite arrays of equal shape."""
-    strain = _as_1d("strain", strain)
-    values = _as_1d("values", values)
+    strain = as_1d("strain", strain)
+    values = as_1d("values", values)
     if strain.shape != values.shape:
         shapes = {"strain": strain.shape, "values": values.shape}
         raise ValueError(f"shapes {shapes} do not satisfy: strain and values of equal shape")
@@ -151,7 +140,7 @@ def steady_window(strain: np.ndarray, strain_min: float) -> np.ndarray:
     ValueError
         ``strain`` holds NaN or inf, or ``strain_min`` is not finite.
     """
-    strain = _as_1d("strain", strain)
+    strain = as_1d("strain", strain)
     require_finite(strain_min, "strain_min")
     return strain >= strain_min
 
@@ -180,7 +169,7 @@ def block_sem(values: np.ndarray, min_blocks: int = MIN_BLOCKS) -> tuple[float, 
     ValueError
         Fewer than 2 samples, or ``values`` not one-dimensional or holding NaN or inf.
     """
-    data = _as_1d("values", values)
+    data = as_1d("values", values)
     n = data.size
     if n < 2:
         raise ValueError(f"len(values)={n!r}: need at least 2 samples")
@@ -315,7 +304,7 @@ def blocking_plateau(values: np.ndarray, sem_raw: float, dof: float) -> bool:
     A window too short for its correlation time never reaches the criterion; an
     autocorrelation sum that missed a slow component disagrees with the blocks.
     """
-    data = _as_1d("values", values)
+    data = as_1d("values", values)
     sem_block, size, met = block_sem(data, min_blocks=MIN_BLOCKS)
     n_blocks = data.size // size
     if not met or n_blocks < MIN_BLOCKS:
@@ -375,7 +364,7 @@ def mean_errors(series: Mapping[str, np.ndarray]) -> dict[str, MeanError]:
         No series, fewer than 2 samples, series of different lengths, or one not
         one-dimensional or holding NaN or inf.
     """
-    data = {name: _as_1d(name, values) for name, values in series.items()}
+    data = {name: as_1d(name, values) for name, values in series.items()}
     if not data:
         raise ValueError("series={}: need at least one series")
     sizes = {name: x.size for name, x in data.items()}
@@ -384,7 +373,7 @@ def mean_errors(series: Mapping[str, np.ndarray]) -> dict[str, MeanError]:
     n = next(iter(sizes.values()))
     if n < 2:
         raise ValueError(f"len(values)={n!r}: need at least 2 samples")
-    return _errors(data, plateau=True)
+    return pooled_errors(data, plateau=True)
 
 
 def mean_error(values: np.ndarray) -> MeanError:
@@ -404,13 +393,13 @@ def mean_error(values: np.ndarray) -> MeanError:
     ValueError
         Fewer than 2 samples, or ``values`` not one-dimensional or holding NaN or inf.
     """
-    data = _as_1d("values", values)
+    data = as_1d("values", values)
     if data.size < 2:
         raise ValueError(f"len(values)={data.size!r}: need at least 2 samples")
-    return _errors({"values": data}, plateau=True)["values"]
+    return pooled_errors({"values": data}, plateau=True)["values"]
 
 
-def _errors(data: Mapping[str, np.ndarray], plateau: bool = False) -> dict[str, MeanError]:
+def pooled_errors(data: Mapping[str, np.ndarray], plateau: bool = False) -> dict[str, MeanError]:
     """:func:`mean_errors` of validated arrays of one length n >= 2; ``plateau`` False skips
     the blocking check (``plateau`` and ``reliable`` are then False)."""
     n = next(iter(data.values())).size
@@ -447,7 +436,7 @@ def _errors(data: Mapping[str, np.ndarray], plateau: bool = False) -> dict[str, 
 
 def _error(data: np.ndarray, plateau: bool = False) -> MeanError:
     """:func:`mean_error` of a validated array of n >= 2 samples."""
-    return _errors({"values": data}, plateau=plateau)["values"]
+    return pooled_errors({"values": data}, plateau=plateau)["values"]
 
 
 def steady_average(
@@ -481,7 +470,7 @@ def steady_average(
         Fewer than ``min_samples`` (and at least 2) samples in the window, or bad input
         arrays (shapes, NaN or inf).
     """
-    strain, values = _series(strain, values)
+    strain, values = as_series(strain, values)
     mask = steady_window(strain, strain_min)
     n = int(mask.sum())
     required = max(int(min_samples), 2)
@@ -563,7 +552,7 @@ def steady_stresses(
         "N1": (frame["sigma_xx"] - frame["sigma_yy"]).to_numpy(dtype=float),
         "N2": (frame["sigma_yy"] - frame["sigma_zz"]).to_numpy(dtype=float),
     }
-    strain, _ = _series(strain, stresses["sigma"])
+    strain, _ = as_series(strain, stresses["sigma"])
     mask = steady_window(strain, strain_min)
     n = int(mask.sum())
     required = max(int(min_samples), 2)
@@ -572,10 +561,10 @@ def steady_stresses(
             f"steady window strain >= {float(strain_min)} holds {n} samples "
             f"(need {required}); the series ends at strain {float(strain.max())}"
         )
-    windows = {name: _as_1d(name, x)[mask] for name, x in stresses.items()}
-    errors = _errors(windows, plateau=True)
+    windows = {name: as_1d(name, x)[mask] for name, x in stresses.items()}
+    errors = pooled_errors(windows, plateau=True)
     for name, column in extra.items():
-        windows[name] = _as_1d(name, frame[column].to_numpy(dtype=float))[mask]
+        windows[name] = as_1d(name, frame[column].to_numpy(dtype=float))[mask]
         errors[name] = _error(windows[name], plateau=True)
     out: dict[str, float] = {}
     for name, error in errors.items():
@@ -590,7 +579,7 @@ def steady_stresses(
 
 
 # --------------------------------------------------------------------------------------------
-# Stop rule: statistical inefficiency, start-up transient, convergence of a running series
+# Statistical inefficiency and start-up transient (pymbar's g, Chodera's criterion)
 # --------------------------------------------------------------------------------------------
 
 #: Candidate window starts on the coarse grid of :func:`detect_transient` (and again on its
@@ -601,12 +590,6 @@ N_REFINED = 3
 #: The transient may take at most this fraction of the series (the steady window is at least
 #: the rest).
 MAX_TRANSIENT_FRACTION = 0.5
-#: Fewest samples that :func:`steady_state` analyses (in the series and in the window).
-MIN_STOP_SAMPLES = 16
-#: Largest accepted |drift_z|, the difference of the two half-window means in standard errors.
-DRIFT_Z_MAX = 3.0
-#: Relative tolerance on ``strain_max`` (float strain counters rarely hit it exactly).
-STRAIN_MAX_RTOL = 1e-9
 
 
 def _inefficiency(data: np.ndarray) -> float:
@@ -661,7 +644,7 @@ def statistical_inefficiency(values: np.ndarray) -> float:
     ValueError
         Fewer than 2 samples, or ``values`` not one-dimensional or holding NaN or inf.
     """
-    data = _as_1d("values", values)
+    data = as_1d("values", values)
     if data.size < 2:
         raise ValueError(f"len(values)={data.size!r}: need at least 2 samples")
     return _inefficiency(data)
@@ -717,7 +700,7 @@ def detect_transient(
         Fewer than 2 samples, ``n_candidates`` < 2, ``max_fraction`` not in (0, 1), or bad
         ``values`` (not one-dimensional, NaN or inf).
     """
-    data = _as_1d("values", values)
+    data = as_1d("values", values)
     n = data.size
     if n < 2:
         raise ValueError(f"len(values)={n!r}: need at least 2 samples")
@@ -738,323 +721,3 @@ def detect_transient(
             if int(t) not in scores:
                 scores[int(t)] = _effective_samples(data, int(t))
     return min(scores, key=lambda t: (-scores[t], t))
-
-
-@dataclass(frozen=True)
-class SteadyState:
-    """Steady state of a running sheared series and the stop decision.
-
-    Attributes
-    ----------
-    strain_transient : float
-        Strain of the first sample of the steady window (NaN if the series is too short).
-    strain_steady : float
-        Length of the steady window in strain, last minus first sample strain (NaN if too
-        short).
-    mean : float
-        Mean of the window (units of the quantity; NaN if too short).
-    sem : float
-        The error of the mean, :func:`mean_error`'s ``sem`` (small-sample factor included;
-        NaN if too short).
-    correlation_strain : float
-        g times the sample spacing, in strain: the strain between effectively independent
-        samples (about twice the decay strain for an exponential correlation; NaN if too short).
-    n_samples : int
-        Samples in the window.
-    n_eff : float
-        Effectively independent samples of the window, n_samples / g (NaN if too short).
-    reliable : bool
-        :attr:`MeanError.reliable` of the window: n_eff >= :data:`MIN_EFFECTIVE_SAMPLES` and
-        the blocking plateau.
-    drift_z : float
-        (mean of the second half - mean of the first half) / sqrt(sem_1^2 + sem_2^2), each
-        half's error from :func:`mean_error` (NaN if too short).
-    converged : bool
-        sem <= precision |mean|, ``reliable``, strain_steady >= strain_steady_min and
-        |drift_z| <= :data:`DRIFT_Z_MAX`.
-    stop : bool
-        Converged, or the series has reached ``strain_max``.
-    reason : str
-        ``"precision"`` (converged), ``"strain_max"`` (not converged, at strain_max) or
-        ``"running"``.
-    """
-
-    strain_transient: float
-    strain_steady: float
-    mean: float
-    sem: float
-    correlation_strain: float
-    n_samples: int
-    n_eff: float
-    reliable: bool
-    drift_z: float
-    converged: bool
-    stop: bool
-    reason: str
-
-
-def _window_error(window: dict[str, np.ndarray], plateau: bool = False) -> MeanError:
-    """The error of the first series of ``window``, pooled with the others."""
-    first = next(iter(window))
-    return _errors(window, plateau=plateau)[first]
-
-
-def _drift_z(window: dict[str, np.ndarray]) -> float:
-    """(mean of the second half - mean of the first) / sqrt(sem_1^2 + sem_2^2) of the first
-    series of ``window``, each half's error pooled with the other series."""
-    half = next(iter(window.values())).size // 2
-    a = _window_error({name: x[:half] for name, x in window.items()})
-    b = _window_error({name: x[half:] for name, x in window.items()})
-    diff = b.mean - a.mean
-    scale = float(np.hypot(a.sem, b.sem))
-    if scale == 0.0:
-        return 0.0 if diff == 0.0 else float(np.copysign(np.inf, diff))
-    return diff / scale
-
-
-def _check_positive(name: str, value: float, allow_zero: bool = False) -> float:
-    value = float(value)
-    ok = np.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name}={value!r}: must be finite and {bound}")
-    return value
-
-
-def first_crossing(values: np.ndarray, max_fraction: float = MAX_TRANSIENT_FRACTION) -> int:
-    """Index where the series first reaches the mean of its second half (from either side).
-
-    A start-up never ends before it: the elastic loading of a quasi-static run from a relaxed
-    packing (sigma_xy from about 0 up to sigma_y over a strain of a few sigma_y / G) or the
-    relaxation of a chained run from the higher stress of the previous rate, so
-    :func:`steady_state` starts its window here where no ``strain_transient_min`` is set.
-    Capped at ``max_fraction`` of the series, as the transient is.
-    """
-    data = _as_1d("values", values)
-    n = data.size
-    if n < 2:
-        return 0
-    level = float(data[n // 2 :].mean())
-    side = np.sign(data[0] - level)
-    if side == 0:
-        return 0
-    crossed = np.flatnonzero(np.sign(data - level) != side)
-    first = int(crossed[0]) if crossed.size else n
-    return min(first, int(max_fraction * n))
-
-
-def steady_state(
-    strain: np.ndarray,
-    values: np.ndarray,
-    rule: StopRule,
-    *,
-    companions: Mapping[str, np.ndarray] | None = None,
-) -> SteadyState:
-    """Steady mean of a running sheared series, its error, and whether the run may stop.
-
-    The steady window (the rule's ``strain_window`` None) starts at ``strain_transient_min``,
-    or, where that is 0, where the series first reaches the mean of its second half
-    (:func:`first_crossing`); with ``strain_window`` it is the last ``strain_window`` strain
-    units, ``strain >= strain[-1] - strain_window`` (to a relative 1e-9), never before
-    ``strain_transient_min``. The start is not chosen from the data beyond that: a start
-    that maximises n / g (Chodera's criterion, :func:`detect_transient`, this rule's until
-    DRIVER_VERSION 2) or that moves on while the window's head differs from the rest picks
-    the windows whose error is low by chance, and on the default campaign cut an overshoot
-    in one seed and not in the other (``bench/error_coverage.out``). On the window of n
-    samples with spacing dgamma, :func:`mean_errors` of ``values`` pooled with
-    ``companions`` (the other stresses of the run, sampled alike) gives
-
-        mean,   sem,   n_eff = n / g,   reliable,   correlation_strain = g dgamma,
-
-    and the drift test compares the halves, drift_z = (mean_2 - mean_1) / sqrt(sem_1^2 +
-    sem_2^2). The run is converged when
-
-        sem <= precision |mean|,  reliable (n_eff >= MIN_EFFECTIVE_SAMPLES and the blocking
-        plateau),  strain_steady >= strain_steady_min,  |drift_z| <= DRIFT_Z_MAX,
-
-    and stops when converged (reason ``"precision"``) or when strain[-1] >=
-    strain_max (1 - 1e-9) (reason ``"strain_max"``); otherwise it goes on (``"running"``).
-    A run that reaches strain_max unconverged keeps its honest error (large where n_eff is
-    small). A series or window of fewer than :data:`MIN_STOP_SAMPLES` samples is not analysed
-    (NaN statistics, not converged). The result depends on the arrays only, so a resumed run
-    decides as an uninterrupted one.
-
-    Parameters
-    ----------
-    strain
-        Shape (n,): strictly increasing, equally spaced strain of the samples (dimensionless).
-    values
-        Shape (n,): the quantity, e.g. sigma_xy (in E*).
-    rule
-        Its precision, strain_steady_min, strain_max, strain_window and strain_transient_min
-        (:class:`analysis.stoprule.StopRule`, which checks them).
-    companions
-        Name -> shape (n,): series sampled with ``values`` whose autocorrelation is pooled
-        with its own (:func:`mean_errors`; the analysis/jobs.py runs pass N1 and N2 with
-        sigma_xy, as the tables average them); None: ``values`` alone.
-
-    Returns
-    -------
-    SteadyState
-
-    Raises
-    ------
-    ValueError
-        ``strain`` not strictly increasing, or arrays not one-dimensional, of different
-        shapes, or holding NaN or inf.
-    """
-    precision, strain_steady_min = rule.precision, rule.strain_steady_min
-    strain_window, strain_transient_min = rule.strain_window, rule.strain_transient_min
-    strain_max = rule.strain_max
-    strain, values = _series(strain, values)
-    others: dict[str, np.ndarray] = {}
-    for name, series in (companions or {}).items():
-        others[str(name)] = _series(strain, series)[1]
-    steps = np.diff(strain)
-    if np.any(steps <= 0.0):
-        bad = int(np.flatnonzero(steps <= 0.0)[0])
-        raise ValueError(
-            f"strain[{bad + 1}]={float(strain[bad + 1])!r}: strain must be strictly increasing "
-            f"(strain[{bad}]={float(strain[bad])!r})"
-        )
-    n = strain.size
-    at_max = n > 0 and strain[-1] >= strain_max * (1.0 - STRAIN_MAX_RTOL)
-    start = int(np.searchsorted(strain, strain_transient_min * (1 - STRAIN_MAX_RTOL)))
-    if strain_window is not None:
-        cut = strain[-1] - strain_window - STRAIN_MAX_RTOL * strain_window if n else 0.0
-        start = max(int(np.searchsorted(strain, cut, side="left")), start)
-    elif strain_transient_min == 0.0 and n >= MIN_STOP_SAMPLES:
-        start = first_crossing(values)  # no minimum set: at least the rise or the relaxation
-    window = values[start:]
-    n_window = window.size
-    if n < MIN_STOP_SAMPLES or n_window < MIN_STOP_SAMPLES:
-        nan = float("nan")
-        return SteadyState(
-            strain_transient=float(strain[start]) if n_window else nan,
-            strain_steady=float(strain[-1] - strain[start]) if n_window else nan,
-            mean=float(window.mean()) if n_window else nan,
-            sem=nan,
-            correlation_strain=nan,
-            n_samples=int(n_window),
-            n_eff=nan,
-            reliable=False,
-            drift_z=nan,
-            converged=False,
-            stop=bool(at_max),
-            reason="strain_max" if at_max else "running",
-        )
-    pooled = {"values": window} | {name: x[start:] for name, x in others.items()
-                                   if name != "values"}
-    error = _window_error(pooled, plateau=True)
-    strain_steady = float(strain[-1] - strain[start])
-    drift_z = _drift_z(pooled)
-    converged = bool(
-        error.sem <= precision * abs(error.mean)
-        and error.reliable
-        and strain_steady >= strain_steady_min
-        and abs(drift_z) <= DRIFT_Z_MAX
-    )
-    if converged:
-        reason = "precision"
-    elif at_max:
-        reason = "strain_max"
-    else:
-        reason = "running"
-    return SteadyState(
-        strain_transient=float(strain[start]),
-        strain_steady=strain_steady,
-        mean=error.mean,
-        sem=error.sem,
-        correlation_strain=error.g * strain_steady / (n_window - 1),
-        n_samples=int(n_window),
-        n_eff=error.n_eff,
-        reliable=error.reliable,
-        drift_z=drift_z,
-        converged=converged,
-        stop=bool(converged or at_max),
-        reason=reason,
-    )
-
-
-@dataclass(frozen=True)
-class StressDrops:
-    """Stress drops (plastic events) of a quasi-static stress-strain series.
-
-    Attributes
-    ----------
-    count : int
-        Number of drops.
-    mean_size : float
-        Mean drop size (units of the stress; NaN when there are none).
-    max_size : float
-        Largest drop (NaN when there are none).
-    sizes : tuple of float
-        Drop sizes sigma[i] - sigma[i+1], in the order of the series.
-    indices : tuple of int
-        Step i of each drop (from sample i to sample i+1).
-    min_drop : float
-        Threshold used: decreases larger than it are drops.
-    """
-
-    count: int
-    mean_size: float
-    max_size: float
-    sizes: tuple[float, ...]
-    indices: tuple[int, ...]
-    min_drop: float
-
-
-def stress_drops(sigma: np.ndarray, min_drop: float | None = None) -> StressDrops:
-    """Stress drops of a strain-controlled (quasi-static) stress series, one sample per step.
-
-    With the increments d_i = sigma[i+1] - sigma[i], step i is a drop of size -d_i when
-
-        sigma[i] - sigma[i+1] > min_drop.
-
-    Elastic branches raise the stress by about G dgamma per step; ``min_drop`` None uses
-
-        min_drop = 0.1 median{ d_i : d_i > 0 },
-
-    a tenth of the typical elastic loading increment, so that relaxation noise is not counted.
-    Consecutive dropping steps count as separate drops (each AQS step relaxes fully).
-
-    Parameters
-    ----------
-    sigma
-        Shape (n,), n >= 2: stress after each strain step (e.g. sigma_xy in E*).
-    min_drop
-        Threshold in units of ``sigma``, >= 0; None for the default above.
-
-    Returns
-    -------
-    StressDrops
-
-    Raises
-    ------
-    ValueError
-        Fewer than 2 samples, ``min_drop`` negative or not finite, ``min_drop`` None and no
-        positive increment to set it from, or bad ``sigma`` (not one-dimensional, NaN or inf).
-    """
-    data = _as_1d("sigma", sigma)
-    if data.size < 2:
-        raise ValueError(f"len(sigma)={data.size!r}: need at least 2 samples")
-    increments = np.diff(data)
-    if min_drop is None:
-        rises = increments[increments > 0.0]
-        if rises.size == 0:
-            raise ValueError(
-                "min_drop=None: cannot default: sigma has no positive increment; pass it"
-            )
-        threshold = 0.1 * float(np.median(rises))
-    else:
-        threshold = _check_positive("min_drop", min_drop, allow_zero=True)
-    where = np.flatnonzero(-increments > threshold)
-    sizes = -increments[where]
-    return StressDrops(
-        count=int(where.size),
-        mean_size=float(sizes.mean()) if sizes.size else float("nan"),
-        max_size=float(sizes.max()) if sizes.size else float("nan"),
-        sizes=tuple(float(s) for s in sizes),
-        indices=tuple(int(i) for i in where),
-        min_drop=threshold,
-    )

@@ -36,9 +36,9 @@ from analysis.cost import (
     stop_strain,
     where_the_hours_go,
 )
+from analysis.drops import stress_drops
 from analysis.io import read_json, read_shear_log, read_timeseries
 from analysis.runtime import QS_ITERATIONS_N_EXPONENT
-from analysis.steady import stress_drops
 from analysis.stoprule import StopRule
 
 REPO = Path(__file__).resolve().parent.parent

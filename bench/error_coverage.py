@@ -74,14 +74,12 @@ from analysis.steady import (  # noqa: E402
     MIN_EFFECTIVE_SAMPLES,
     block_sem,
     detect_transient,
-    first_crossing,
     mean_error,
     mean_errors,
     statistical_inefficiency,
-    steady_state,
     steady_stresses,
 )
-from analysis.stoprule import StopRule  # noqa: E402
+from analysis.stoprule import StopRule, first_crossing, steady_state  # noqa: E402
 
 #: The default campaign's shear stop rule (config/config.yaml).
 RULE = {"precision": 0.05, "strain_steady_min": 2.0, "strain_max": 5.0,

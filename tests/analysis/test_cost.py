@@ -25,8 +25,7 @@ from analysis.cost import (
 )
 from analysis.io import read_shear_log
 from analysis.runtime import ADAPT_STEPS_B, QS_ITERATIONS_N_EXPONENT
-from analysis.steady import steady_state
-from analysis.stoprule import StopRule
+from analysis.stoprule import StopRule, steady_state
 
 C = 2.0 / (1000 * 200)  # core-s per particle-step of the synthetic runs
 

@@ -125,8 +125,7 @@ def test_the_stop_rule_is_pinned_to_the_driver_version():
     """Fails when the stop rule's verdict changes without analysis.codehash.DRIVER_VERSION:
     bump it (every shear and quasi-static run then reruns) and pin the new verdict here."""
     from analysis.codehash import DRIVER_VERSION
-    from analysis.steady import steady_state
-    from analysis.stoprule import StopRule
+    from analysis.stoprule import StopRule, steady_state
 
     strain, values = _reference_series()
     # since DRIVER_VERSION 3 the runs pool the error of sigma_xy with N1 and N2

@@ -8,19 +8,15 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from analysis import steady
+from analysis import steady, stoprule
+from analysis.drops import stress_drops
 from analysis.steady import (
-    DRIFT_Z_MAX,
     MIN_EFFECTIVE_SAMPLES,
-    MIN_STOP_SAMPLES,
-    SteadyState,
     detect_transient,
     statistical_inefficiency,
     steady_average,
-    steady_state,
-    stress_drops,
 )
-from analysis.stoprule import StopRule
+from analysis.stoprule import DRIFT_Z_MAX, MIN_STOP_SAMPLES, SteadyState, StopRule, steady_state
 
 #: Strain between samples (config/paper.yaml samples every 0.02-0.05 strain units).
 DGAMMA = 0.02
@@ -418,17 +414,17 @@ def test_window_never_includes_the_elastic_loading(seed):
     n, rise = 1000, 50
     strain = np.arange(n) * 1e-3
     values = np.minimum(np.arange(n) / rise, 1.0) + 0.4 * rng.standard_normal(n)
-    assert steady.first_crossing(values) <= rise + 20
+    assert stoprule.first_crossing(values) <= rise + 20
     result = steady_state(strain, values, StopRule(0.5, 0.1, 1.0))
-    assert result.strain_transient >= strain[steady.first_crossing(values)]
+    assert result.strain_transient >= strain[stoprule.first_crossing(values)]
     assert abs(result.mean - 1.0) < 3 * result.sem
 
 
 def test_first_crossing_from_above_and_never():
     falling = np.array([5.0, 4.0, 3.0, 1.0, 0.9, 1.1, 1.0, 0.95, 1.0, 1.02])
-    assert steady.first_crossing(falling) == 3
-    assert steady.first_crossing(np.ones(10)) == 0
-    assert steady.first_crossing(np.linspace(0.0, 1.0, 10)) == 5  # capped at half
+    assert stoprule.first_crossing(falling) == 3
+    assert stoprule.first_crossing(np.ones(10)) == 0
+    assert stoprule.first_crossing(np.linspace(0.0, 1.0, 10)) == 5  # capped at half
 
 
 def test_window_starts_no_earlier_than_strain_transient_min():
