@@ -5,7 +5,7 @@ the flow and master curves, a fixed one per force law (:data:`LAW_STYLES`) in th
 yield-stress figures. Points are seed means; their error bars are one standard deviation over
 the seeds (ddof=1, the ``_std`` columns; no bar for a single seed) in the statics and
 flow-curve figures (Figs. 2-5), the standard error of the seed mean combined with that of
-sigma_y (``y_err`` of :func:`analysis.tables.master_data`) in the master curves (Figs. 6, 7),
+sigma_y (``y_err`` of :func:`analysis.flow_fits.master_data`) in the master curves (Figs. 6, 7),
 and 95% intervals in the yield-stress figure (Fig. S2); on log axes a lower bar that would
 reach zero ends at 5% of its point's value, and points that are not positive are not drawn.
 Fitted curves (gid ``"fit"``)
@@ -36,6 +36,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from analysis import flow_fits, statics_fits
 from analysis import tables as tbl
 from analysis.figure_names import FIGURE_NAMES
 from analysis.fits import EXPERIMENTAL_MICROGEL, experimental_master_curve
@@ -250,7 +251,7 @@ def _quasistatic_value(quasistatic_mean: pd.DataFrame | None, law: str, phi: flo
 
 
 def _phi_curve(row: pd.Series, phi: np.ndarray) -> np.ndarray:
-    """Curve of a :func:`analysis.tables.fits_statics` row at ``phi``."""
+    """Curve of a :func:`analysis.statics_fits.fits_statics` row at ``phi``."""
     t = np.clip(phi - float(row["phi_c"]), 0.0, None)
     zc = float(row["Z_c"]) if np.isfinite(row.get("Z_c", np.nan)) else 0.0
     return zc + float(row["prefactor"]) * t ** float(row["exponent"])
@@ -461,7 +462,7 @@ def plot_flow_curve(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame | None, quant
     flow_mean
         :func:`analysis.tables.flow_mean`.
     fits_hb
-        :func:`analysis.tables.fits_hb`, or None. The fit drawn is the one with the yield
+        :func:`analysis.flow_fits.fits_hb`, or None. The fit drawn is the one with the yield
         held at the quasi-static value where it is usable (dashed), else the free one
         (dash-dotted).
     quantity
@@ -605,15 +606,15 @@ def plot_master(master: pd.DataFrame, fits_master: pd.DataFrame | None, quantity
                 ax: Axes | None = None, experimental: bool | None = None) -> Axes:
     """Reduced quantity versus reduced rate for one law, one series per phi, master fit dashed.
 
-    Error bars: ``y_err`` of :func:`analysis.tables.master_data`, the standard error of the seed
+    Error bars: ``y_err`` of :func:`analysis.flow_fits.master_data`, the standard error of the seed
     mean combined with the standard error of the sigma_y that normalises the curve.
 
     Parameters
     ----------
     master
-        :func:`analysis.tables.master_data` for this ``scaling``.
+        :func:`analysis.flow_fits.master_data` for this ``scaling``.
     fits_master
-        :func:`analysis.tables.fits_master`, or None.
+        :func:`analysis.flow_fits.fits_master`, or None.
     quantity
         ``"sigma"``, ``"N1"`` or ``"-N2"``.
     law, scaling, nearfield
@@ -661,7 +662,7 @@ def fig6_master_curves(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame,
     and, on the sigma panels, the experimental microgel line 1 + 150 x^0.45.
 
     sigma_y is the quasi-static yield stress of (law, phi) from ``quasistatic_mean`` where it
-    is known, else the resolved free-fit one (:func:`analysis.tables.master_data`); each row's
+    is known, else the resolved free-fit one (:func:`analysis.flow_fits.master_data`); each row's
     title says which. Error bars: the standard error of the seed mean combined with that of
     sigma_y (:func:`plot_master`).
     """
@@ -686,7 +687,7 @@ _SOURCE_TITLES = {"quasistatic": r"$\sigma_y$ quasi-static", "free": r"$\sigma_y
 def _master_figure(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame, fits_master: pd.DataFrame,
                    statics: pd.DataFrame, scaling: str, laws: list[str] | None,
                    quasistatic_mean: pd.DataFrame | None = None) -> Figure:
-    master = tbl.master_data(flow_mean, fits_hb, statics, scaling, quasistatic_mean) if (
+    master = flow_fits.master_data(flow_mean, fits_hb, statics, scaling, quasistatic_mean) if (
         len(flow_mean) and len(statics) and (len(fits_hb) or quasistatic_mean is not None)
     ) else pd.DataFrame()
     if laws is None:
@@ -704,7 +705,7 @@ def _master_figure(flow_mean: pd.DataFrame, fits_hb: pd.DataFrame, fits_master: 
             title = LAW_LABELS.get(law, law)
             rows = master[(master["law"] == law) & (master["nearfield"] == "none")]
             if len(rows):
-                source = tbl.combined_source(rows["yield_source"].to_numpy())
+                source = flow_fits.combined_source(rows["yield_source"].to_numpy())
                 title = f"{title}, {_SOURCE_TITLES.get(source, source)}"
             ax.set_title(title, fontsize="small")
     _figure_legend(fig, axes[0, 0])
@@ -739,7 +740,7 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
     free Herschel-Bulkley yield of sigma of the ``nearfield`` curves with its 95% interval;
     a free yield whose interval reaches zero is drawn as an upper bound (hollow downward
     triangle at the top of the interval). Without: the free-fit values alone (filled). phi_c
-    of each law from :func:`analysis.tables.critical_phi` (the fixed-exponent G fit, else the
+    of each law from :func:`analysis.statics_fits.critical_phi` (the fixed-exponent G fit, else the
     free one, else the mean overlap's; none pinned at a bound); laws without phi_c are left
     out.
     """
@@ -756,7 +757,7 @@ def plot_yield_stress(fits_hb: pd.DataFrame, fits_statics: pd.DataFrame,
     styles = _law_styles(laws)
     drawn_qs = drawn_free = drawn_bound = False
     for law in laws:
-        phi_c = tbl.critical_phi(fits_statics, law) if len(fits_statics) else float("nan")
+        phi_c = statics_fits.critical_phi(fits_statics, law) if len(fits_statics) else float("nan")
         if not np.isfinite(phi_c):
             continue
         label = LAW_LABELS.get(law, law)

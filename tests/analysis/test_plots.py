@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.mathtext import MathTextParser
 from synthetic_campaign import LAWS, PHIS, make_quasistatic
 
-from analysis import plots, tables
+from analysis import flow_fits, plots, statics_fits, tables
 
 TABLES = ("statics", "flow_mean", "fits_statics", "fits_hb", "fits_master")
 
@@ -23,13 +23,13 @@ def campaign(statics, flow) -> SimpleNamespace:
     """The synthetic campaign's tables with its quasi-static yields."""
     mean = tables.flow_mean(flow)
     qs = tables.quasistatic_mean(make_quasistatic())
-    hb = tables.fits_hb(mean, qs)
+    hb = flow_fits.fits_hb(mean, qs)
     return SimpleNamespace(
         statics=statics,
         flow_mean=mean,
-        fits_statics=tables.fits_statics(statics),
+        fits_statics=statics_fits.fits_statics(statics),
         fits_hb=hb,
-        fits_master=tables.fits_master(mean, hb, statics, qs),
+        fits_master=flow_fits.fits_master(mean, hb, statics, qs),
         quasistatic_mean=qs,
     )
 
@@ -37,13 +37,13 @@ def campaign(statics, flow) -> SimpleNamespace:
 @pytest.fixture(scope="module")
 def legacy(campaign) -> SimpleNamespace:
     """The same campaign without quasi-static runs (free yields only), as old callers pass."""
-    hb = tables.fits_hb(campaign.flow_mean)
+    hb = flow_fits.fits_hb(campaign.flow_mean)
     return SimpleNamespace(
         statics=campaign.statics,
         flow_mean=campaign.flow_mean,
         fits_statics=campaign.fits_statics,
         fits_hb=hb,
-        fits_master=tables.fits_master(campaign.flow_mean, hb, campaign.statics),
+        fits_master=flow_fits.fits_master(campaign.flow_mean, hb, campaign.statics),
     )
 
 
@@ -197,14 +197,14 @@ def test_figS2_yield_stress(campaign, legacy):
 def test_missing_N2_points(campaign):
     """N2 missing, or positive everywhere (no positive -N2): -N2 panels say "no data"."""
     mean = campaign.flow_mean.assign(N2=np.nan)
-    fig = plots.fig5_flow_curves(mean, tables.fits_hb(mean))
+    fig = plots.fig5_flow_curves(mean, flow_fits.fits_hb(mean))
     rows = np.array(fig.axes).reshape(3, 3)
     assert all(no_data(ax) for ax in rows[:, 2])
     assert not any(no_data(ax) for ax in rows[:, 0])
     mean = campaign.flow_mean.assign(N2=1.0)
-    hb = tables.fits_hb(mean)
+    hb = flow_fits.fits_hb(mean)
     assert (hb[hb["quantity"] == "-N2"]["reason"] != "").all()
-    fig = plots.fig6_master_curves(mean, hb, tables.fits_master(mean, hb, campaign.statics),
+    fig = plots.fig6_master_curves(mean, hb, flow_fits.fits_master(mean, hb, campaign.statics),
                                    campaign.statics)
     rows = np.array(fig.axes).reshape(len(LAWS), 3)
     assert all(no_data(ax) for ax in rows[:, 2])
@@ -302,7 +302,7 @@ def test_fit_lines_stay_inside_the_fitted_rates(campaign):
     curve = mean[(mean["law"] == "power3") & (mean["nearfield"] == "none")
                  & (mean["phi"] == 0.8)]
     limit = float(np.sort(curve["rate_G"])[-2])
-    fits = tables.fits_hb(mean, qs_mean, rate_G_max=limit)
+    fits = flow_fits.fits_hb(mean, qs_mean, rate_G_max=limit)
     # curves with fewer than four rates below the limit take their four lowest
     assert (fits["rate_G_max"] >= limit * (1 - 1e-12)).all()
     fit = fits[(fits["law"] == "power3") & (fits["nearfield"] == "none") & (fits["phi"] == 0.8)

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from synthetic_campaign import make_flow, make_quasistatic, make_statics
 
-from analysis import summary, tables
+from analysis import flow_fits, statics_fits, summary, tables
 from analysis.io import write_table
 
 NAN = math.nan
@@ -248,11 +248,11 @@ def test_the_columns_it_reads_are_those_of_the_real_tables(tmp_path):
     flow = flow[~few | (flow["rate_Estar"] < 1e-4)]
     flow_mean, statics = tables.flow_mean(flow), part(make_statics())
     qs_mean = tables.quasistatic_mean(part(make_quasistatic()))
-    hb = tables.fits_hb(flow_mean, qs_mean)
+    hb = flow_fits.fits_hb(flow_mean, qs_mean)
     made = {
         "fits_hb": hb,
-        "fits_master": tables.fits_master(flow_mean, hb, statics, qs_mean),
-        "fits_statics": tables.fits_statics(statics),
+        "fits_master": flow_fits.fits_master(flow_mean, hb, statics, qs_mean),
+        "fits_statics": statics_fits.fits_statics(statics),
     }
     counts = {}
     for name, frame in made.items():

@@ -20,7 +20,7 @@ from synthetic_campaign import (
     true_hb,
 )
 
-from analysis import tables
+from analysis import flow_fits, statics_fits, tables
 from analysis.fits import fit_master_curve
 
 
@@ -80,7 +80,7 @@ def test_flow_mean_single_seed_uses_sem(flow):
 
 
 def test_fits_statics_recovers_laws(statics):
-    fits = tables.fits_statics(statics)
+    fits = statics_fits.fits_statics(statics)
     assert set(fits["quantity"]) == {"G_fixed", "G_free", "Z", "Z_iso", "eps"}
     for law, n in LAWS.items():
         fixed = row(fits, law=law, quantity="G_fixed")
@@ -96,31 +96,31 @@ def test_fits_statics_recovers_laws(statics):
         eps = row(fits, law=law, quantity="eps")
         assert inside(eps, "prefactor", EPS0) and inside(eps, "phi_c", PHI_C)
         assert eps["exponent"] == 1.0 and eps["n_points"] == len(PHIS) * len(SEEDS)
-    assert tables.critical_phi(fits, "power3") == pytest.approx(PHI_C, abs=0.01)
-    assert np.isfinite(tables.critical_phi(fits, "piecewise"))
+    assert statics_fits.critical_phi(fits, "power3") == pytest.approx(PHI_C, abs=0.01)
+    assert np.isfinite(statics_fits.critical_phi(fits, "piecewise"))
 
 
 def test_critical_phi_passes_over_a_fit_pinned_at_a_bound(statics):
     """A G fit whose exponent ran to its bound (the piecewise law's, phi_c 0.2) gives no
     phi_c: the mean overlap's does."""
-    fits = tables.fits_statics(statics)
+    fits = statics_fits.fits_statics(statics)
     free = (fits["law"] == "piecewise") & (fits["quantity"] == "G_free")
     fits.loc[free, ["phi_c", "reason"]] = [0.21, "at bound: exponent = 20 (upper)"]
     eps = row(fits, law="piecewise", quantity="eps")["phi_c"]
-    assert tables.critical_phi(fits, "piecewise") == eps
+    assert statics_fits.critical_phi(fits, "piecewise") == eps
     fits.loc[fits["quantity"] == "eps", "reason"] = "at bound: phi_c = 0.7 (upper)"
-    assert np.isnan(tables.critical_phi(fits, "piecewise"))
+    assert np.isnan(statics_fits.critical_phi(fits, "piecewise"))
 
 
 def test_fits_statics_too_few_phi(statics):
-    fits = tables.fits_statics(statics[statics["phi"].isin([0.8, 0.9])])
+    fits = statics_fits.fits_statics(statics[statics["phi"].isin([0.8, 0.9])])
     assert row(fits, law="power3", quantity="G_fixed")["reason"] == ""
     free = row(fits, law="power3", quantity="G_free")
     assert np.isnan(free["exponent"]) and "distinct phi" in free["reason"]
 
 
 def test_fits_hb(flow):
-    fits = tables.fits_hb(tables.flow_mean(flow))
+    fits = flow_fits.fits_hb(tables.flow_mean(flow))
     n_curves = len(flow.groupby(["law", "nearfield", "mu", "phi"]))
     assert len(fits) == 3 * n_curves
     ok = fits[fits["reason"] == ""]
@@ -139,8 +139,8 @@ def test_fits_hb(flow):
 
 def test_fits_master(statics, flow):
     mean = tables.flow_mean(flow)
-    hb = tables.fits_hb(mean)
-    master = tables.fits_master(mean, hb, statics)
+    hb = flow_fits.fits_hb(mean)
+    master = flow_fits.fits_master(mean, hb, statics)
     assert set(master["scaling"]) == {"G", "gamma_y"}
     for law in ("power1.5", "power3", "power5"):
         for quantity, (offset, _k, m) in MASTER.items():
@@ -158,30 +158,30 @@ def test_fits_master(statics, flow):
 
 def test_master_data(statics, flow):
     mean = tables.flow_mean(flow)
-    data = tables.master_data(mean, tables.fits_hb(mean), statics, "gamma_y")
+    data = flow_fits.master_data(mean, flow_fits.fits_hb(mean), statics, "gamma_y")
     r = data[(data["law"] == "power1.5") & (data["quantity"] == "sigma")].iloc[0]
     assert r["x"] == pytest.approx(r["rate_Estar"] / r["gamma_y"] ** 2)
     assert r["gamma_y"] == pytest.approx(GAMMA_Y, rel=0.1)
     assert set(data["quantity"]) == {"sigma", "N1", "-N2"}
     assert (data[data["quantity"] == "-N2"]["y"] > 0).all()
     with pytest.raises(ValueError, match=r"^scaling='bogus': one of \("):
-        tables.master_data(mean, tables.fits_hb(mean), statics, "bogus")
+        flow_fits.master_data(mean, flow_fits.fits_hb(mean), statics, "bogus")
 
 
 def test_empty_master_when_no_yield(statics, flow):
     mean = tables.flow_mean(flow)
-    hb = tables.fits_hb(mean)
+    hb = flow_fits.fits_hb(mean)
     hb["yield"] = np.nan
-    assert tables.master_data(mean, hb, statics).empty
-    assert tables.fits_master(mean, hb, statics).empty
+    assert flow_fits.master_data(mean, hb, statics).empty
+    assert flow_fits.fits_master(mean, hb, statics).empty
 
 
 def test_unresolved_yield_stress_leaves_the_curve_out(statics, flow):
     mean = tables.flow_mean(flow)
-    hb = tables.fits_hb(mean)
+    hb = flow_fits.fits_hb(mean)
     unresolved = (hb["law"] == "power1.5") & (hb["quantity"] == "sigma")
     hb.loc[unresolved, "yield_lo"] = -hb.loc[unresolved, "yield"]  # interval reaches zero
-    data = tables.master_data(mean, hb, statics)
+    data = flow_fits.master_data(mean, hb, statics)
     assert not (data["law"] == "power1.5").any()
     assert (data["law"] != "power1.5").any()
 
@@ -301,7 +301,7 @@ def test_held_interval_uses_the_dof():
 
 def test_fits_hb_held_at_quasistatic_recovers_k_and_m(flow, qs_mean):
     mean = tables.flow_mean(flow)
-    fits = tables.fits_hb(mean, qs_mean)
+    fits = flow_fits.fits_hb(mean, qs_mean)
     assert set(fits["yield_source"]) == {"free", "quasistatic"}
     held = fits[fits["yield_source"] == "quasistatic"]
     assert set(held["nearfield"]) == {"none", "ehd"}  # Coulomb friction: free fits only
@@ -333,7 +333,7 @@ def test_held_yield_error_widens_k_and_m(flow, qs_mean):
         scaled = qs_mean.copy()
         for column in ("sigma_y_err", "N1_y_err", "N2_y_err"):
             scaled[column] = factor * scaled[column]
-        fits = tables.fits_hb(mean, scaled)
+        fits = flow_fits.fits_hb(mean, scaled)
         held = fits[(fits["yield_source"] == "quasistatic") & (fits["reason"] == "")]
         widths.append(held[["k_hi", "m_hi"]].to_numpy() - held[["k_lo", "m_lo"]].to_numpy())
         if factor == 0.0:
@@ -344,7 +344,7 @@ def test_held_yield_error_widens_k_and_m(flow, qs_mean):
 def test_fits_hb_without_quasistatic_value(flow, qs_mean):
     mean = tables.flow_mean(flow)
     partial = qs_mean[~((qs_mean["law"] == "power1.5") & np.isclose(qs_mean["phi"], 0.8))]
-    fits = tables.fits_hb(mean, partial)
+    fits = flow_fits.fits_hb(mean, partial)
     r = row(fits, law="power1.5", phi=0.8, quantity="N1", yield_source="quasistatic")
     assert np.isnan(r["k"]) and "no quasi-static N1_y" in r["reason"]
     assert row(fits, law="power1.5", phi=0.8, quantity="N1", yield_source="free")["reason"] == ""
@@ -353,7 +353,7 @@ def test_fits_hb_without_quasistatic_value(flow, qs_mean):
 def test_fits_hb_rate_G_max(flow, qs_mean):
     mean = tables.flow_mean(flow)
     cut = 0.05
-    fits = tables.fits_hb(mean, qs_mean, rate_G_max=cut)
+    fits = flow_fits.fits_hb(mean, qs_mean, rate_G_max=cut)
     for r in fits[fits["reason"] == ""].itertuples():
         curve = mean[(mean["law"] == r.law) & (mean["nearfield"] == r.nearfield)
                      & (mean["mu"] == r.mu) & (mean["phi"] == r.phi)]
@@ -364,34 +364,34 @@ def test_fits_hb_rate_G_max(flow, qs_mean):
         assert r.n_points == (~fast & ~curve["ordered"]).sum()
     assert (fits["rate_G_max"] == cut).any()
     assert fits["n_rate_cut"].sum() > 0
-    assert (tables.fits_hb(mean)["n_rate_cut"] == 0).all()
+    assert (flow_fits.fits_hb(mean)["n_rate_cut"] == 0).all()
     with pytest.raises(ValueError,
                        match=r"^rate_G_max=-1\.0: must be positive and finite, or None$"):
-        tables.fits_hb(mean, rate_G_max=-1.0)
+        flow_fits.fits_hb(mean, rate_G_max=-1.0)
 
 
 def test_fits_rate_window_per_quantity(flow, qs_mean, statics):
     """A mapping cuts the rates of its quantities only, in the HB and master fits alike."""
     mean = tables.flow_mean(flow)
     cut = 0.05
-    fits = tables.fits_hb(mean, qs_mean, rate_G_max={"sigma": cut})
+    fits = flow_fits.fits_hb(mean, qs_mean, rate_G_max={"sigma": cut})
     sigma = fits[fits["quantity"] == "sigma"]
     others = fits[fits["quantity"] != "sigma"]
     assert (sigma["rate_G_max"] >= cut).all() and sigma["n_rate_cut"].sum() > 0
     assert others["rate_G_max"].isna().all() and (others["n_rate_cut"] == 0).all()
-    whole = tables.fits_hb(mean, qs_mean, rate_G_max=cut)
+    whole = flow_fits.fits_hb(mean, qs_mean, rate_G_max=cut)
     keys = ["law", "nearfield", "mu", "phi", "quantity", "yield_source"]
     both = sigma.merge(whole[whole["quantity"] == "sigma"], on=keys)
     np.testing.assert_array_equal(both["m_x"], both["m_y"])
-    hb = tables.fits_hb(mean, qs_mean)
-    master = tables.fits_master(mean, hb, statics, qs_mean, rate_G_max={"-N2": cut})
+    hb = flow_fits.fits_hb(mean, qs_mean)
+    master = flow_fits.fits_master(mean, hb, statics, qs_mean, rate_G_max={"-N2": cut})
     assert (master[master["quantity"] == "-N2"]["n_rate_cut"] > 0).any()
     assert (master[master["quantity"] != "-N2"]["n_rate_cut"] == 0).all()
     with pytest.raises(ValueError, match=r"^rate_G_max: unknown quantities \['N2'\]; "
                                          r"allowed: sigma, N1, -N2$"):
-        tables.fits_hb(mean, rate_G_max={"N2": cut})
+        flow_fits.fits_hb(mean, rate_G_max={"N2": cut})
     with pytest.raises(ValueError, match=r"^rate_G_max\['N1'\]=0\.0: must be positive"):
-        tables.fits_hb(mean, rate_G_max={"N1": 0.0})
+        flow_fits.fits_hb(mean, rate_G_max={"N1": 0.0})
 
 
 def test_fits_nearfield_window_applies_to_the_nearfield_series(flow, qs_mean, statics):
@@ -399,14 +399,14 @@ def test_fits_nearfield_window_applies_to_the_nearfield_series(flow, qs_mean, st
     mean = tables.flow_mean(flow)
     assert set(mean["nearfield"]) > {"none"}
     cut = 0.05
-    fits = tables.fits_hb(mean, qs_mean, rate_G_max=cut, nearfield_rate_G_max={})
+    fits = flow_fits.fits_hb(mean, qs_mean, rate_G_max=cut, nearfield_rate_G_max={})
     plain = fits["nearfield"] == "none"
     assert (fits[plain]["rate_G_max"] >= cut).all() and fits[plain]["n_rate_cut"].sum() > 0
     assert fits[~plain]["rate_G_max"].isna().all() and (fits[~plain]["n_rate_cut"] == 0).all()
-    same = tables.fits_hb(mean, qs_mean, rate_G_max=cut, nearfield_rate_G_max=cut)
-    pd.testing.assert_frame_equal(same, tables.fits_hb(mean, qs_mean, rate_G_max=cut))
-    hb = tables.fits_hb(mean, qs_mean)
-    master = tables.fits_master(mean, hb, statics, qs_mean, nearfield_rate_G_max=cut)
+    same = flow_fits.fits_hb(mean, qs_mean, rate_G_max=cut, nearfield_rate_G_max=cut)
+    pd.testing.assert_frame_equal(same, flow_fits.fits_hb(mean, qs_mean, rate_G_max=cut))
+    hb = flow_fits.fits_hb(mean, qs_mean)
+    master = flow_fits.fits_master(mean, hb, statics, qs_mean, nearfield_rate_G_max=cut)
     assert (master[master["nearfield"] == "none"]["n_rate_cut"] == 0).all()
     assert (master[master["nearfield"] != "none"]["n_rate_cut"] > 0).any()
 
@@ -416,7 +416,7 @@ def test_fits_hb_window_with_too_few_rates_takes_the_lowest(flow, qs_mean):
     min_points, and the table records the top rate it reached."""
     mean = tables.flow_mean(flow)
     lowest = np.sort(mean["rate_G"].unique())
-    fits = tables.fits_hb(mean, qs_mean, rate_G_max=lowest[1])
+    fits = flow_fits.fits_hb(mean, qs_mean, rate_G_max=lowest[1])
     for r in fits[fits["reason"] == ""].itertuples():
         curve = mean[(mean["law"] == r.law) & (mean["nearfield"] == r.nearfield)
                      & (mean["mu"] == r.mu) & (mean["phi"] == r.phi)]
@@ -437,7 +437,7 @@ def test_fit_pinned_at_a_bound_is_noted():
         "N2": -0.1 * sigma, "sigma_err": 0.01 * sigma, "N1_err": 0.005 * sigma,
         "N2_err": 0.001 * sigma,
     })
-    fits = tables.fits_hb(curve)
+    fits = flow_fits.fits_hb(curve)
     r = row(fits, quantity="sigma")
     assert r["reason"] == "at bound: m = 2 (upper)" and r["m"] == pytest.approx(2.0)
     assert tables.fit_usable(r["reason"]) and not tables.fit_usable("3 usable points")
@@ -446,8 +446,8 @@ def test_fit_pinned_at_a_bound_is_noted():
 
 def test_master_data_uses_quasistatic_yield(statics, flow, qs_mean):
     mean = tables.flow_mean(flow)
-    hb = tables.fits_hb(mean, qs_mean)
-    data = tables.master_data(mean, hb, statics, "gamma_y", qs_mean)
+    hb = flow_fits.fits_hb(mean, qs_mean)
+    data = flow_fits.master_data(mean, hb, statics, "gamma_y", qs_mean)
     zero_rate = data[data["nearfield"].isin(["none", "ehd"])]
     assert (zero_rate["yield_source"] == "quasistatic").all()
     assert (data[data["nearfield"] == "mu"]["yield_source"] == "free").all()
@@ -457,13 +457,13 @@ def test_master_data_uses_quasistatic_yield(statics, flow, qs_mean):
     assert r["x"] == pytest.approx(r["rate_Estar"] / (q["sigma_y"] / r["G"]) ** 2)
     # without a quasi-static value a curve falls back to its free fit, if that is resolved
     partial = qs_mean[qs_mean["phi"] != 0.8]
-    data = tables.master_data(mean, hb, statics, "G", partial)
+    data = flow_fits.master_data(mean, hb, statics, "G", partial)
     fallback = data[(data["law"] == "power1.5") & (data["phi"] == 0.8)]
     assert len(fallback) and (fallback["yield_source"] == "free").all()
     free = row(hb, law="power1.5", nearfield="none", phi=0.8, quantity="sigma",
                yield_source="free")
     assert fallback["sigma_y"].iloc[0] == free["yield"]
-    master = tables.fits_master(mean, hb, statics, partial)
+    master = flow_fits.fits_master(mean, hb, statics, partial)
     assert row(master, law="power1.5", nearfield="none", scaling="G",
                quantity="sigma")["yield_source"] == "mixed"
 
@@ -475,8 +475,8 @@ def test_fits_master_holds_normal_stress_yields_at_the_quasistatic_mean(statics,
     scaled by the Birge ratio where the values scatter beyond their errors, and propagate it
     into k and m: a free offset lands at its bound of 0 wherever the data hardly fix it."""
     mean = tables.flow_mean(flow)
-    hb = tables.fits_hb(mean, qs_mean)
-    master = tables.fits_master(mean, hb, statics, qs_mean)
+    hb = flow_fits.fits_hb(mean, qs_mean)
+    master = flow_fits.fits_master(mean, hb, statics, qs_mean)
     for law in LAWS:
         qs = qs_mean[qs_mean["law"] == law]
         phis = set(mean.loc[(mean["law"] == law) & (mean["nearfield"] == "none"), "phi"])
@@ -490,19 +490,19 @@ def test_fits_master_holds_normal_stress_yields_at_the_quasistatic_mean(statics,
             stderr = np.sum(weight) ** -0.5 * max(1.0, birge)
             # a Birge-scaled error rests on the scatter of the phi values: n - 1 dof
             quantile = stats.t.ppf(0.975, len(value) - 1) if birge > 1 else 1.959964
-            for scaling in tables.SCALINGS:
+            for scaling in flow_fits.SCALINGS:
                 r = row(master, law=law, nearfield="none", scaling=scaling, quantity=quantity)
                 assert r["yield"] == pytest.approx(expected, rel=1e-12), (law, quantity)
                 assert r["yield_hi"] - r["yield"] == pytest.approx(quantile * stderr, rel=1e-5)
                 assert r["reason"] == ""
     # the held error widens k's interval against the same yield held exactly
     held = row(master, law="power3", nearfield="none", scaling="G", quantity="N1")
-    data = tables.master_data(mean, hb, statics, "G", qs_mean)
+    data = flow_fits.master_data(mean, hb, statics, "G", qs_mean)
     data = data[(data["law"] == "power3") & (data["nearfield"] == "none")
                 & (data["quantity"] == "N1") & ~data["ordered"].astype(bool)]
     exact = fit_master_curve(data["x"].to_numpy(), data["y"].to_numpy(),
                              data["y_err"].to_numpy(), yield_fixed=held["yield"],
-                             scatter=tables.MASTER_SCATTER)
+                             scatter=flow_fits.MASTER_SCATTER)
     assert exact.get("k") == pytest.approx(held["k"], rel=1e-9)
     low, high = exact.ci95[exact.names.index("k")]
     assert held["k_hi"] - held["k_lo"] > 1.01 * (high - low)
@@ -510,12 +510,12 @@ def test_fits_master_holds_normal_stress_yields_at_the_quasistatic_mean(statics,
 
 def test_fits_master_with_quasistatic_yield(statics, flow, qs_mean):
     mean = tables.flow_mean(flow)
-    hb = tables.fits_hb(mean, qs_mean)
-    master = tables.fits_master(mean, hb, statics, qs_mean)
+    hb = flow_fits.fits_hb(mean, qs_mean)
+    master = flow_fits.fits_master(mean, hb, statics, qs_mean)
     assert "yield_source" in master.columns and (master["reason"] == "").all()
     assert set(master["law"]) == set(LAWS)
     for law in LAWS:
-        for scaling in tables.SCALINGS:
+        for scaling in flow_fits.SCALINGS:
             for quantity, (offset, _k, m) in MASTER.items():
                 r = row(master, law=law, nearfield="none", scaling=scaling, quantity=quantity)
                 assert r["yield_source"] == "quasistatic"
@@ -525,7 +525,7 @@ def test_fits_master_with_quasistatic_yield(statics, flow, qs_mean):
                 if quantity == "sigma":
                     assert r["yield"] == 1.0 and np.isnan(r["yield_lo"])
     assert (master[master["nearfield"] == "mu"]["yield_source"] == "free").all()
-    cut = tables.fits_master(mean, hb, statics, qs_mean, rate_G_max=0.05)
+    cut = flow_fits.fits_master(mean, hb, statics, qs_mean, rate_G_max=0.05)
     both = master.merge(cut, on=["law", "nearfield", "mu", "scaling", "quantity"])
     assert (both["n_points_y"] == both["n_points_x"] - both["n_rate_cut_y"]).all()
     assert both["n_rate_cut_y"].sum() > 0

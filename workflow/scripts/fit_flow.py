@@ -1,9 +1,9 @@
 """Snakemake adapter: flow_mean.csv, statics.csv, quasistatic_mean.csv -> fits_hb.csv,
 fits_master.csv (Herschel-Bulkley fits with free and quasi-static yields, master curves)."""
 
+from analysis.flow_fits import fits_hb, fits_master
 from analysis.io import read_table, write_table
 from analysis.logs import configure_logging
-from analysis.tables import fits_hb, fits_master
 
 log = configure_logging(snakemake)
 flow_mean = read_table(snakemake.input.flow_mean)

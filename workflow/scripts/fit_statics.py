@@ -2,7 +2,7 @@
 
 from analysis.io import read_table, write_table
 from analysis.logs import configure_logging
-from analysis.tables import fits_statics
+from analysis.statics_fits import fits_statics
 
 log = configure_logging(snakemake)
 fits = fits_statics(read_table(snakemake.input.statics))
