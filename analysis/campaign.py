@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from analysis import grid
 from analysis.elastic import ElasticConstants
 from analysis.errors import TooFewPointsError
 from analysis.io import Configuration, StaticsProtocol
@@ -174,9 +175,9 @@ def flow_record(
     score = layering_order(final.positions, final.box)
     nearfield = str(attrs["nearfield"])
     rate_estar = float(attrs["rate_Estar"])
-    # a rate set in units of G is that grid value exactly (rate_Estar was rounded from it)
-    nominal = attrs["rate_units"] == "G"
-    rate_G = float(attrs["rate"]) if nominal else rate_estar / float(attrs.get("G", np.nan))
+    # a rate set in units of G is that grid value exactly (rate_Estar was rounded from it); one
+    # set in E* is rate_Estar
+    rate_G = grid.rate_g(float(attrs["rate"]), float(attrs.get("G", np.nan)), attrs["rate_units"])
     return {
         "law": attrs["law"],
         "nearfield": "mu" if nearfield.startswith("mu") else nearfield,

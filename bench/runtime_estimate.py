@@ -20,13 +20,9 @@ import h5py
 import pandas as pd
 import yaml
 
-from analysis import runtime
+from analysis import grid, runtime
 
 LIMIT = 3.0
-
-
-def fmt(x: float) -> str:
-    return format(float(x), ".6g")
 
 
 def wall_seconds(results: Path, run: Path) -> float:
@@ -35,13 +31,13 @@ def wall_seconds(results: Path, run: Path) -> float:
 
 
 def statics_file(results: Path, parts: dict[str, str]) -> Path:
-    return results / "statics" / f"law~{parts['law']}" / f"phi~{parts['phi']}" / "modulus.json"
+    return results / grid.path(grid.MODULUS, law=parts["law"], phi=parts["phi"])
 
 
 def shear_rows(config: dict, results: Path) -> list[dict]:
     rows = []
     units = config["shear"]["rate_units"]
-    rates = [fmt(r) for r in sorted(config["shear"]["rates"], reverse=True)]
+    rates = [grid.path_number(r) for r in sorted(config["shear"]["rates"], reverse=True)]
     for h5 in sorted((results / "shear").rglob("stress.h5")):
         run = h5.parent
         parts = dict(p.split("~", 1) for p in run.relative_to(results / "shear").parts)
