@@ -183,6 +183,10 @@ class Session:
         """A line in the log, through LAMMPS so that it keeps its place among LAMMPS's output."""
         self.lmp.command(f'print "{message}"')
 
+    def barrier(self) -> None:
+        """Every rank waits here: a reduction through LAMMPS (the job has no MPI of its own)."""
+        self.value("count(all)")
+
     @property
     def step(self) -> int:
         return int(self.lmp.extract_global("ntimestep"))
@@ -555,6 +559,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             run_compress(session, args)
         else:
             run_statics(session, args)
+        # rank 0 writes the outputs (HDF5, JSON) and removes the checkpoint alone: no rank may
+        # leave before it is done, or the job can end with them half written (seen on 2 ranks:
+        # a stress.h5 left as its temporary file, the checkpoint kept, exit status 0)
+        session.barrier()
     except Exception as error:  # noqa: BLE001 - every failure becomes the one-line message
         reason = " ".join(str(error).split()) or type(error).__name__
         message = f"{args.describe} failed: {reason}"

@@ -9,12 +9,14 @@ the stiffness bound of the time step at the end must agree.
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from numpy.typing import NDArray
-from spg_lammps import run_lmp
+from spg_lammps import BIN, run_lmp
 from spg_reference import Box, minimum_image
 
 SCRIPT = """
@@ -86,3 +88,33 @@ def test_two_ranks_reproduce_one(packing, tmp_path: Path, newton: str) -> None:
     np.testing.assert_allclose(sb[[6, 8]], sa[[6, 8]], rtol=1e-8)
     # the stiffness bound gathers per-atom sums over ranks (reverse communication)
     assert sb[9] == pytest.approx(sa[9], rel=1e-8)
+
+
+RANK0_LAST = """
+import sys, time
+from analysis.jobs import Session
+session = Session([])
+session("units lj")
+session("region r block 0 1 0 1 0 1")
+session("create_box 1 r")
+if session.rank == 0:
+    time.sleep(3.0)  # rank 0's last writes (the HDF5 series, the checkpoint's removal)
+    open(sys.argv[1], "w").write("written")
+if sys.argv[2] == "barrier":
+    session.barrier()
+"""
+
+
+@pytest.mark.parametrize("barrier", ["barrier", "none"])
+def test_no_rank_leaves_before_rank_0_has_written(tmp_path: Path, barrier: str) -> None:
+    """A rank that leaves a two-rank job ends it, rank 0 and its unwritten files with it, and
+    the job still exits 0 (MPICH's mpirun): jobs.main ends with Session.barrier()."""
+    script = tmp_path / "rank0_last.py"
+    script.write_text(RANK0_LAST)
+    out = tmp_path / "written.txt"
+    done = subprocess.run([str(BIN / "mpirun"), "-np", "2", sys.executable, str(script),
+                           str(out), barrier], cwd=Path(__file__).parents[2],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    # without the barrier the file is lost: the test shows that the barrier is what keeps it
+    assert out.exists() == (barrier == "barrier")
