@@ -7,16 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from analysis.errors import require_positive
 from analysis.steady import as_1d
-
-
-def _check_positive(name: str, value: float, allow_zero: bool = False) -> float:
-    value = float(value)
-    ok = np.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name}={value!r}: must be finite and {bound}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -90,7 +82,7 @@ def stress_drops(sigma: np.ndarray, min_drop: float | None = None) -> StressDrop
             )
         threshold = 0.1 * float(np.median(rises))
     else:
-        threshold = _check_positive("min_drop", min_drop, allow_zero=True)
+        threshold = require_positive(min_drop, "min_drop", allow_zero=True)
     where = np.flatnonzero(-increments > threshold)
     sizes = -increments[where]
     return StressDrops(

@@ -1,4 +1,5 @@
-"""Exceptions of the analysis package, and its finite-value check :func:`require_finite`.
+"""Exceptions of the analysis package, and its value checks :func:`require_finite` and
+:func:`require_positive`.
 
 Bad arguments raise plain :class:`ValueError` (:class:`KeyError` for a missing column), with a
 message that names the argument and the bad value. The classes here are :class:`FitError` and
@@ -89,3 +90,13 @@ def require_finite(values: ArrayLike, what: str) -> None:
     raise ValueError(
         f"{what} has {bad.size} non-finite value(s) at indices {bad[:10].tolist()}{more}"
     )
+
+
+def require_positive(value: float, what: str, allow_zero: bool = False) -> float:
+    """``value`` as a float; :class:`ValueError` (``"<what>=<value>: must be finite and > 0"``,
+    or ``>= 0`` with ``allow_zero``) unless it is finite and above (or at) zero."""
+    value = float(value)
+    if not (np.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{what}={value!r}: must be finite and {bound}")
+    return value

@@ -23,13 +23,13 @@ decides exactly as an uninterrupted one.
 from __future__ import annotations
 
 import argparse
-import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
 
+from analysis.errors import require_positive
 from analysis.steady import (
     MAX_TRANSIENT_FRACTION,
     MeanError,
@@ -37,15 +37,6 @@ from analysis.steady import (
     as_series,
     pooled_errors,
 )
-
-
-def _positive(name: str, value: Any, allow_zero: bool = False) -> float:
-    value = float(value)
-    ok = math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name}={value!r}: must be finite and {bound}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -83,19 +74,20 @@ class StopRule:
         def put(name: str, value: float | None) -> None:
             object.__setattr__(self, name, value)
 
-        put("precision", _positive("precision", self.precision))
-        put("strain_steady_min", _positive("strain_steady_min", self.strain_steady_min, True))
-        put("strain_max", _positive("strain_max", self.strain_max))
+        put("precision", require_positive(self.precision, "precision"))
+        put("strain_steady_min",
+            require_positive(self.strain_steady_min, "strain_steady_min", True))
+        put("strain_max", require_positive(self.strain_max, "strain_max"))
         if self.strain_steady_min > self.strain_max:
             raise ValueError(f"strain_steady_min={self.strain_steady_min!r}: must not exceed "
                              f"strain_max={self.strain_max!r}")
         if self.strain_window is not None:
-            put("strain_window", _positive("strain_window", self.strain_window))
+            put("strain_window", require_positive(self.strain_window, "strain_window"))
             if self.strain_window >= self.strain_max:
                 raise ValueError(f"strain_window={self.strain_window!r}: must be smaller than "
                                  f"strain_max={self.strain_max!r}")
         put("strain_transient_min",
-            _positive("strain_transient_min", self.strain_transient_min, True))
+            require_positive(self.strain_transient_min, "strain_transient_min", True))
         if self.strain_transient_min + self.strain_steady_min > self.strain_max:
             raise ValueError(
                 f"strain_transient_min={self.strain_transient_min!r}: plus "

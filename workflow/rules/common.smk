@@ -6,7 +6,6 @@ import sys
 from pathlib import Path
 
 from analysis import codehash
-from analysis.figure_names import FIGURE_NAMES
 from analysis.grid import path_number
 from analysis.stoprule import StopRule
 
@@ -24,8 +23,6 @@ def check_config(cfg):
             raise ValueError(
                 f"config key 'nearfield.{key}' has phi {extra} not in 'phi' {sorted(phis)}"
             )
-    for section in ("shear", "quasistatic"):
-        StopRule.from_config(cfg[section], section)
 
 
 check_config(config)
@@ -49,7 +46,8 @@ LOGS = f"logs/{CAMPAIGN}"
 BENCH = f"benchmarks/{CAMPAIGN}"
 SHEAR = config["shear"]
 QUASISTATIC = config["quasistatic"]
-# the stop rules (checked in check_config); the strain between their checks is each run's plan
+# the stop rules, which check themselves here, before any job (a bad one names its config
+# keys); the strain between their checks is each run's plan
 SHEAR_STOP = StopRule.from_config(SHEAR, "shear")
 QUASISTATIC_STOP = StopRule.from_config(QUASISTATIC, "quasistatic")
 JOBS = config["jobs"]

@@ -1,4 +1,5 @@
 # Stage 7: the figures of the paper, as PNG and PDF, with report captions.
+from analysis.figure_names import FIGURE_NAMES
 
 
 rule figure:

@@ -3,6 +3,7 @@
 from itertools import product
 
 from analysis import grid
+from analysis.figure_names import FIGURE_NAMES
 
 
 def results_path(path):
