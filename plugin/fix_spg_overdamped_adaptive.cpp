@@ -24,9 +24,10 @@
    Each step is tried, checked and, if need be, retried within one LAMMPS
    time step, before anything else sees it:
      1. solve for k1 (CG, to a residual of 0.5 tol R / dt, or 'tolerance'
-        t tol R / dt: 0.1 took 40% more time for the same steps and the
-        same accuracy); no atom may move by more than a fifth of the
-        neighbor skin in a stage;
+        t tol R / dt, in the error's norm: the largest residual of an atom,
+        or their rms; 0.1 took 40% more time for the same steps and the
+        same accuracy, 0.25 and 0.9 more time too); no atom may move by
+        more than a fifth of the neighbor skin in a stage;
      2. move the atoms to y_n + dt k1, send the ghosts, and evaluate the
         forces there (the contacts of J are kept: both stages use the J of
         y_n); the atoms go back to y_n;
@@ -148,8 +149,8 @@ void FixSPGOverdamped::adaptive_preconditioner(double a)
 
 /* ----------------------------------------------------------------------
    u (in cg_work) solving (I + a J) u = b from the start guess, to a
-   residual of SOLVE_FRACTION tol R / dt; returns 1 if CG broke down or hit
-   its cap
+   residual of SOLVE_FRACTION tol R / dt in the error's norm (cg_loop());
+   returns 1 if CG broke down or hit its cap
 ------------------------------------------------------------------------- */
 
 int FixSPGOverdamped::adaptive_solve(const double *b, double a, double dtstep,

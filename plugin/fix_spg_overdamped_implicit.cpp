@@ -56,6 +56,7 @@
 #include "force.h"
 #include "update.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -171,11 +172,17 @@ void FixSPGOverdamped::cg_breakdown(int iteration, const char *name, double valu
 /* ----------------------------------------------------------------------
    preconditioned CG on (I + a J) u = b from the initial residual r (in
    cg_work, beside u, z, p, q and the inverse blocks P^-1 already set), to
-   r.r <= target. J is K (full = false) or the full elastic Hessian H
-   (full = true), whose tangential pre-stress term can make I + a H
-   indefinite. Returns 0 on convergence; a breakdown or the iteration cap is
-   an error of the fixed step, and returns 1 from the adaptive one (which
-   retries a smaller step: I + a H is definite for a small enough a).
+   |r|^2 <= target. The fixed step measures |r| as the 2-norm of the whole
+   vector; the adaptive one in the norm of its error estimate, the largest
+   |r_i| of an atom (NORM_MAX) or their rms (NORM_RMS), so that the solves'
+   share of a step's error is the same fraction of the tolerance at any N
+   (the 2-norm is sqrt(N) times the rms: at N = 9600 it asked for a residual
+   100x below the one that matters). J is K (full = false) or the full
+   elastic Hessian H (full = true), whose tangential pre-stress term can make
+   I + a H indefinite. Returns 0 on convergence; a breakdown or the
+   iteration cap is an error of the fixed step, and returns 1 from the
+   adaptive one (which retries a smaller step: I + a H is definite for a
+   small enough a).
 ------------------------------------------------------------------------- */
 
 int FixSPGOverdamped::cg_loop(double *u, double a, double target, bool full, bool adaptive)
@@ -186,11 +193,15 @@ int FixSPGOverdamped::cg_loop(double *u, double a, double target, bool full, boo
   const int *mask = atom->mask;
   double *r = u + 3 * cg_nmax, *z = r + 3 * cg_nmax, *p = z + 3 * cg_nmax, *q = p + 3 * cg_nmax;
   const double *pinv = q + 3 * cg_nmax;
+  const bool max_norm = adaptive && error_norm == NORM_MAX;
+  const double rms_count = adaptive && error_norm == NORM_RMS
+      ? static_cast<double>(group->count(igroup)) : 1.0;
 
   // u += alpha p, r -= alpha q, z_i = P_i^-1 r_i; returns (r.r, r.z) summed over this
   // processor's atoms (two partial sums each: the additions do not wait on one another)
+  // and, for the max norm, the largest |r_i|^2
   auto update_residual = [&](double alpha, const double *qv, double *dots) {
-    double rr0 = 0.0, rr1 = 0.0, rz0 = 0.0, rz1 = 0.0;
+    double rr0 = 0.0, rr1 = 0.0, rz0 = 0.0, rz1 = 0.0, rmax = 0.0;
     for (int i = 0; i < nlocal; i++) {
       const double *w = pinv + 6 * i;
       u[3 * i] += alpha * p[3 * i];
@@ -211,11 +222,13 @@ int FixSPGOverdamped::cg_loop(double *u, double a, double target, bool full, boo
       z[3 * i + 2] = y2;
       rr0 += x0 * x0 + x1 * x1;
       rr1 += x2 * x2;
+      if (max_norm) rmax = std::max(rmax, x0 * x0 + x1 * x1 + x2 * x2);
       rz0 += x0 * y0 + x1 * y1;
       rz1 += x2 * y2;
     }
     dots[0] = rr0 + rr1;
     dots[1] = rz0 + rz1;
+    dots[2] = rmax;
   };
   // atoms outside the group keep u = 0: their rows and columns are left out
   const bool whole = group->count(igroup) == atom->natoms;
@@ -227,6 +240,14 @@ int FixSPGOverdamped::cg_loop(double *u, double a, double target, bool full, boo
   auto sums = [&](double *local, double *global, int n) {
     MPI_Allreduce(local, global, n, MPI_DOUBLE, MPI_SUM, world);
   };
+  // the residual in the norm the target is in: the global sums and, for the largest atom's
+  // residual, a reduction of its own
+  auto measure = [&](const double *local, const double *global) {
+    if (!max_norm) return global[0] / rms_count;
+    double rmax;
+    MPI_Allreduce(&local[2], &rmax, 1, MPI_DOUBLE, MPI_MAX, world);
+    return std::isfinite(global[0]) ? rmax : global[0];
+  };
   // a failed check: the fixed step stops, the adaptive one retries smaller
   auto bad = [&](int iteration, const char *name, double value, bool positive) {
     const bool finite = std::isfinite(value);
@@ -235,17 +256,18 @@ int FixSPGOverdamped::cg_loop(double *u, double a, double target, bool full, boo
     return true;
   };
 
-  double local[2], global[2];
+  double local[3], global[2];
   for (int k = 0; k < n3; k++) p[k] = q[k] = 0.0;
   update_residual(0.0, q, local);    // z = P^-1 r and the dots alone
   sums(local, global, 2);
   double rr = global[0], rz = global[1];
+  double residual = measure(local, global);
   if (bad(0, "the residual norm |r|", std::sqrt(rr), false)) return 1;
   if (bad(0, "the preconditioned residual r^T P^-1 r", rz, false)) return 1;
   for (int k = 0; k < n3; k++) p[k] = z[k];
 
   int it = 0;
-  while (rr > target) {
+  while (residual > target) {
     // P is positive definite: the diagonal blocks of I + dt M K, or of I + dt M sum |B|
     if (bad(it, "the preconditioned residual r^T P^-1 r", rz, true)) return 1;
     if (it == cg_maxiter) {
@@ -281,6 +303,7 @@ int FixSPGOverdamped::cg_loop(double *u, double a, double target, bool full, boo
     update_residual(alpha, q, local);
     sums(local, global, 2);
     rr = global[0];
+    residual = measure(local, global);
     if (bad(it, "the residual norm |r|", std::sqrt(rr), false)) return 1;
     if (bad(it, "the preconditioned residual r^T P^-1 r", global[1], false)) return 1;
     const double beta = global[1] / rz;

@@ -207,6 +207,37 @@ def test_adaptive_steps_agree_on_one_and_two_ranks(packing, tmp_path: Path) -> N
     assert np.abs(parallel[:, 7:] - serial[:, 7:]).max() <= 1e-8 * scale
 
 
+def test_adaptive_solves_ask_the_same_residual_at_any_system_size(packing,
+                                                                 tmp_path: Path) -> None:
+    """The packing and its 2 x 2 x 2 replica take the same steps with the same CG work.
+
+    The replica is the same periodic system, so its motion is that of the packing, copied:
+    the same errors, steps and, with the solves stopped on the largest residual of an atom
+    (the norm of the error estimate), the same CG iterations per solve. A stop on the
+    2-norm of the whole residual, sqrt(8) times larger on the replica, asked it for more
+    iterations per solve (+33% here; 3x at N = 9600, power5 at 1e-7).
+    """
+    pack = packing(250, seed=1)
+    rate = 1e-6
+    out = {}
+    for copies in (1, 2):
+        folder = tmp_path / f"copies{copies}"
+        folder.mkdir()
+        script = shear_script(folder, pack.datafile, None, rate=rate, dt=0.005 / rate,
+                              t_end=0.1 / rate, tol=1e-3,
+                              end=f'print "$(f_flow[1])" file {folder / "cg.txt"} screen no')
+        script.write_text(script.read_text().replace(
+            "change_box all triclinic",
+            f"change_box all triclinic\nreplicate {copies} {copies} {copies}"))
+        run_lmp(script, timeout=300.0)
+        out[copies] = np.loadtxt(folder / "counts.txt"), float(np.loadtxt(folder / "cg.txt"))
+    (counts, cg), (replica_counts, replica_cg) = out[1], out[2]
+    accepted, replica_accepted = counts[0], replica_counts[0]
+    assert accepted > 20 and counts[1] >= 1  # retried steps too
+    assert abs(replica_accepted - accepted) <= 2
+    assert replica_cg == pytest.approx(cg, rel=0.1), (cg, replica_cg)
+
+
 def test_adaptive_resume_continues_as_the_run_that_reread_its_checkpoint(
         packing, tmp_path: Path) -> None:
     """A run resumed from a restart file continues bit for bit as the run that re-read it.
