@@ -585,7 +585,9 @@ void FixSPGOverdamped::pre_force(int /*vflag*/)
 {
   if (integrator != INTEGRATOR_IMPLICIT) return;
   auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
-  if (pair) pair->request_contacts();
+  if (!pair) return;
+  if (adapt_tol > 0.0 && jacobian == JACOBIAN_FULL) pair->request_elastic_contacts();
+  else pair->request_contacts();
 }
 
 /* ----------------------------------------------------------------------

@@ -304,16 +304,18 @@ void FixSPGOverdamped::adaptive_step()
   // the box moves with the step (adaptive_box()); it starts from these tilts
   const double tilts_n[3] = {domain->yz, domain->xz, domain->xy};
 
-  // forces and J at y_n: the last step's force stage stored K; J = H needs its contacts now
-  if (pair->contacts_step() != step - 1) {
+  // forces and J at y_n: the last step's force stage stored J's contacts (pre_force()); if
+  // there was none (a run continued with 'pre no'), forces and contacts afresh here
+  const bool full = jacobian == JACOBIAN_FULL;
+  if ((full ? pair->elastic_contacts_step() : pair->contacts_step()) != step - 1) {
     double *fall = atom->f[0];
     for (int k = 0; k < 3 * (atom->nlocal + atom->nghost); k++) fall[k] = 0.0;
-    pair->request_contacts();
+    if (full) pair->request_elastic_contacts();
+    else pair->request_contacts();
     pair->compute(0, 0);
     if (force->newton_pair) comm->reverse_comm();
     hold_box();
   }
-  if (jacobian == JACOBIAN_FULL) pair->store_elastic_contacts();
   // F_n: the forces' box to this one is the last affine step
   double dprev[9];
   affine_since_forces(dprev);

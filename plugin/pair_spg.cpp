@@ -61,8 +61,8 @@ PairSPG::PairSPG(LAMMPS *lmp) : Pair(lmp)
   eblock = nullptr;
   nmax_eblock = 0;
   kc_remote = 0;
-  store_contacts = 0;
-  kc_step = -1;
+  store_contacts = STORE_NONE;
+  kc_step = ec_step = -1;
   ghost_target_build = -1;
 
   // extra quantities for compute pair: number of contacts, sum of overlaps
@@ -99,17 +99,19 @@ void PairSPG::compute(int eflag, int vflag)
   const int near = velocity_dependent();
 
   // (the implicit step refuses the near-field drag: no near-field kernel stores contacts)
-  const int store = store_contacts && !near;
-  store_contacts = 0;
+  const int store = near ? STORE_NONE : store_contacts;
+  store_contacts = STORE_NONE;
   SPG::with_law(law, [&](auto L) {
     constexpr int LAW = decltype(L)::value;
     if (evflag) {
       if (near) eval<LAW, 1, 1>();
-      else if (store) eval<LAW, 0, 1, 1>();
+      else if (store == STORE_NORMAL) eval<LAW, 0, 1, STORE_NORMAL>();
+      else if (store == STORE_ELASTIC) eval<LAW, 0, 1, STORE_ELASTIC>();
       else eval<LAW, 0, 1>();
     } else {
       if (near) eval<LAW, 1, 0>();
-      else if (store) eval<LAW, 0, 0, 1>();
+      else if (store == STORE_NORMAL) eval<LAW, 0, 0, STORE_NORMAL>();
+      else if (store == STORE_ELASTIC) eval<LAW, 0, 0, STORE_ELASTIC>();
       else eval<LAW, 0, 0>();
     }
   });
@@ -119,7 +121,9 @@ void PairSPG::compute(int eflag, int vflag)
 
 /* ----------------------------------------------------------------------
    LAW: force law, NEAR: near-field drag on, EVFLAG: tally energy/virial,
-   STORE: store the contacts of the normal stiffness K (implicit step)
+   STORE: store the contacts of the normal stiffness K (STORE_NORMAL, the
+   implicit step) or of the elastic Hessian H (STORE_ELASTIC, the adaptive
+   step; the same values as store_elastic_contacts())
 ------------------------------------------------------------------------- */
 
 template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
@@ -136,7 +140,8 @@ template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
   const double n = nexp;
   double ncontact = 0.0, sumeps = 0.0;
   int remote = 0;
-  if (STORE) begin_contacts();
+  if (STORE == STORE_NORMAL) begin_contacts();
+  if (STORE == STORE_ELASTIC) begin_elastic_contacts();
 
   const int inum = list->inum;
   const int *ilist = list->ilist;
@@ -198,10 +203,16 @@ template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
       double fx = delx * fpair;
       double fy = dely * fpair;
       double fz = delz * fpair;
-      if (STORE) {
+      if (STORE == STORE_NORMAL) {
         const double del[3] = {delx, dely, delz};
         add_contact(i, j, del, pref * rc * SPG::dphi<LAW>(eps, n) * rinv * rinv, nlocal, newton,
                     bi, remote);
+      }
+      if (STORE == STORE_ELASTIC) {
+        // the geometry as each_contact() computes it, so that H is the same bit for bit
+        const double del[3] = {delx, dely, delz};
+        add_elastic_contact<LAW>(i, j, del, SPG::contact(rsq, radi, radj), nlocal, newton,
+                                 remote);
       }
 
       if (NEAR && slide) {
@@ -245,7 +256,7 @@ template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
     f[3 * i + 0] += fxi;
     f[3 * i + 1] += fyi;
     f[3 * i + 2] += fzi;
-    if (STORE)
+    if (STORE == STORE_NORMAL)
       for (int m = 0; m < 6; m++) kblock[6 * i + m] += bi[m];
   }
 
@@ -253,7 +264,8 @@ template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
     pvector[0] = ncontact;
     pvector[1] = sumeps;
   }
-  if (STORE) end_contacts(remote);
+  if (STORE == STORE_NORMAL) end_contacts(remote);
+  if (STORE == STORE_ELASTIC) end_elastic_contacts(remote);
 }
 
 /* ---------------------------------------------------------------------- */

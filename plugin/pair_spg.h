@@ -8,6 +8,7 @@
 #include "pair.h"
 
 #include "atom.h"
+#include "spg_kernel.h"    // add_elastic_contact(): the laws, SPG::Contact
 
 #include <vector>
 
@@ -56,7 +57,7 @@ class PairSPG : public Pair {
   // part -(f/r) (I - n n^T), negative, is left out, so the step's matrix I + dt M K stays
   // definite. After request_contacts() the next compute() stores K's contacts and 3x3
   // diagonal blocks at the positions of its forces (at the cost of one dphi per contact).
-  void request_contacts() { store_contacts = 1; }
+  void request_contacts() { store_contacts = STORE_NORMAL; }
   bigint contacts_step() const { return kc_step; }    // time step they were stored at
   // diagonal block of owned atom i: xx yy zz yz xz xy
   const double *normal_block(int i) const { return kblock + 6 * i; }
@@ -82,6 +83,11 @@ class PairSPG : public Pair {
     double a, kt;      // B u = a del (del . u) - kt u
   };
   void store_elastic_contacts();
+  // the same stored by the next compute(), in its force loop (the adaptive step's J at the
+  // positions of LAMMPS's forces: one pass over the neighbor list instead of two), in place
+  // of K's contacts
+  void request_elastic_contacts() { store_contacts = STORE_ELASTIC; }
+  bigint elastic_contacts_step() const { return ec_step; }    // time step they were stored at
   int elastic_contact_count() const { return nec; }
   const ElasticContact *elastic_contacts() const { return ec; }
   // of owned atom i (xx yy zz yz xz xy): the diagonal block H_ii, and the positive definite
@@ -121,8 +127,10 @@ class PairSPG : public Pair {
   NormalContact *kc;    // nkc of them, room for maxkc (at least the pairs of the list)
   int nkc, maxkc;
   int kc_remote;         // 1 if a contact on any processor has a ghost of another one
-  int store_contacts;    // 1: the next compute() stores the contacts of K
-  bigint kc_step;        // time step of the stored contacts
+  enum { STORE_NONE = 0, STORE_NORMAL = 1, STORE_ELASTIC = 2 };
+  int store_contacts;    // what the next compute() stores: K's contacts or H's
+  bigint kc_step;        // time step of the stored contacts of K
+  bigint ec_step;        // and of H
   std::vector<int> ghost_target;    // per ghost: its owner if local, else itself
   bigint ghost_target_build;        // neighbor-list build they belong to
   double *kblock;    // diagonal blocks of K (owned + ghost, 6 per atom)
@@ -161,11 +169,49 @@ class PairSPG : public Pair {
     c.del[2] = del[2];
     c.k = k;
   }
+  // H's contact i-j (del = x_i - x_j, c its geometry) stored, and its blocks summed into
+  // eblock for i and j (j's owner if local); remote: set to 1 if that is a ghost
+  template <int LAW>
+  inline void add_elastic_contact(int i, int j, const double *del, const SPG::Contact &c,
+                                  int nlocal, int newton, int &remote)
+  {
+    const double pref = 4.0 / 3.0 * estar;
+    const double kn = pref * c.rc * SPG::dphi<LAW>(c.eps, nexp);
+    const double kt = pref * c.rc * c.rc * SPG::phi<LAW>(c.eps, nexp) / c.r;
+    const double rsq = c.r * c.r;
+    int target = j;
+    if (j >= nlocal) {
+      target = ghost_target[j - nlocal];
+      if (target >= nlocal) remote = 1;
+    }
+    const bool to_j = newton || j < nlocal;
+    const double a = (kn + kt) / rsq, b = (kn - kt) / rsq;
+    const double dd[6] = {del[0] * del[0], del[1] * del[1], del[2] * del[2],
+                          del[1] * del[2], del[0] * del[2], del[0] * del[1]};
+    double blk[12];
+    for (int m = 0; m < 6; m++) {
+      const double diag = m < 3 ? kt : 0.0;
+      blk[m] = a * dd[m] - diag;
+      blk[6 + m] = b * dd[m] + diag;
+    }
+    for (int m = 0; m < 12; m++) eblock[12 * i + m] += blk[m];
+    if (to_j)
+      for (int m = 0; m < 12; m++) eblock[12 * target + m] += blk[m];
+    ElasticContact &e = ec[nec++];
+    e.i = i;
+    e.j = to_j ? target : ~target;
+    e.del[0] = del[0];
+    e.del[1] = del[1];
+    e.del[2] = del[2];
+    e.a = a;
+    e.kt = kt;
+  }
+  void begin_elastic_contacts();
+  void end_elastic_contacts(int remote);
   template <class F> void each_contact(F &&);
   template <int LAW> void stiffness_sum_law(bool);
   template <int LAW> void hessian_times(const double *, double *);
   template <class U> void each_normal_block(U &&, double *);
-  template <int LAW> void store_elastic_law();
   template <class U> void each_elastic_block(U &&, double *);
   void update_ghost_targets();
   const double *with_ghost_values(const double *, int);

@@ -329,6 +329,23 @@ void PairSPG::store_elastic_contacts()
 {
   if (!list)
     error->all(FLERR, "Pair spg: the elastic Hessian was requested before the neighbor list exists");
+  begin_elastic_contacts();
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_pair;
+  int remote = 0;
+  SPG::with_law(law, [&](auto L) {
+    constexpr int LAW = decltype(L)::value;
+    each_contact([&](int i, int j, const double *del, const SPG::Contact &c) {
+      add_elastic_contact<LAW>(i, j, del, c, nlocal, newton, remote);
+    });
+  });
+  end_elastic_contacts(remote);
+}
+
+/* room for every pair of the list (add_elastic_contact() stores without checks), blocks zeroed */
+
+void PairSPG::begin_elastic_contacts()
+{
   if (!atom->map_style)
     error->all(FLERR, "Pair spg: the elastic Hessian needs an atom map (atom_modify map array or hash)");
   const int nall = atom->nlocal + atom->nghost;
@@ -347,52 +364,17 @@ void PairSPG::store_elastic_contacts()
     ec = static_cast<ElasticContact *>(
         memory->srealloc(ec, (bigint) maxec * sizeof(ElasticContact), "pair:ec"));
   }
+  nec = 0;
   update_ghost_targets();
-  SPG::with_law(law, [&](auto L) { store_elastic_law<decltype(L)::value>(); });
+}
+
+void PairSPG::end_elastic_contacts(int remote)
+{
+  MPI_Allreduce(&remote, &ec_remote, 1, MPI_INT, MPI_MAX, world);
   comm_mode = COMM_EBLOCK;
   if (force->newton_pair && ec_remote) comm->reverse_comm(this, 12);
   grow_vectors();
-}
-
-template <int LAW> void PairSPG::store_elastic_law()
-{
-  const int nlocal = atom->nlocal;
-  const int newton = force->newton_pair;
-  const double pref = 4.0 / 3.0 * estar;
-  int remote = 0;
-  nec = 0;
-  each_contact([&](int i, int j, const double *del, const SPG::Contact &c) {
-    const double kn = pref * c.rc * SPG::dphi<LAW>(c.eps, nexp);
-    const double kt = pref * c.rc * c.rc * SPG::phi<LAW>(c.eps, nexp) / c.r;
-    const double rsq = c.r * c.r;
-    int target = j;
-    if (j >= nlocal) {
-      target = ghost_target[j - nlocal];
-      if (target >= nlocal) remote = 1;
-    }
-    const bool to_j = newton || j < nlocal;
-    const double a = (kn + kt) / rsq, b = (kn - kt) / rsq;
-    const double dd[6] = {del[0] * del[0], del[1] * del[1], del[2] * del[2],
-                          del[1] * del[2], del[0] * del[2], del[0] * del[1]};
-    double blk[12];
-    for (int m = 0; m < 6; m++) {
-      const double diag = m < 3 ? kt : 0.0;
-      blk[m] = a * dd[m] - diag;
-      blk[6 + m] = b * dd[m] + diag;
-    }
-    for (int m = 0; m < 12; m++) eblock[12 * i + m] += blk[m];
-    if (to_j)
-      for (int m = 0; m < 12; m++) eblock[12 * target + m] += blk[m];
-    ElasticContact &e = ec[nec++];
-    e.i = i;
-    e.j = to_j ? target : ~target;
-    e.del[0] = del[0];
-    e.del[1] = del[1];
-    e.del[2] = del[2];
-    e.a = a;
-    e.kt = kt;
-  });
-  MPI_Allreduce(&remote, &ec_remote, 1, MPI_INT, MPI_MAX, world);
+  ec_step = update->ntimestep;
 }
 
 /* ----------------------------------------------------------------------
