@@ -102,6 +102,9 @@ class FixSPGOverdamped : public Fix {
 
   void set_velocities();
   void implicit_velocity(double *);
+  double implicit_residual(double *u, double a);
+  void cg_preconditioner(double a, bool full);
+  void nonaffine_velocity(double *w);
   int cg_loop(double *u, double a, double target, bool full, bool adaptive);
   void cg_breakdown(int iteration, const char *name, double value, bool finite);
   void adaptive_setup();
@@ -109,7 +112,6 @@ class FixSPGOverdamped : public Fix {
   void null_step(double tn);
   void adaptive_box(const double *tilts_from, double dstep, const double *xfrom);
   void adaptive_shift(const double *dmat, double *w);
-  void adaptive_preconditioner(double a);
   int adaptive_solve(const double *b, double a, double dtstep, const double *guess);
   double rebuild_need();
   double current_time() const;

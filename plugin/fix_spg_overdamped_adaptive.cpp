@@ -131,22 +131,6 @@ void FixSPGOverdamped::adaptive_shift(const double *dmat, double *w)
     for (int k = 0; k < 3; k++) w[3 * i + k] = (mask[i] & groupbit) ? mobility * w[3 * i + k] : 0.0;
 }
 
-/* ---------------------------------------------------------------------- */
-
-/* ----------------------------------------------------------------------
-   block-Jacobi preconditioner of I + a J: the inverses of I + a K_ii, or of
-   I + a sum_j |B_ij| (positive definite where I + a H_ii need not be)
-------------------------------------------------------------------------- */
-
-void FixSPGOverdamped::adaptive_preconditioner(double a)
-{
-  auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
-  const bool full = jacobian == JACOBIAN_FULL;
-  double *pinv = cg_work + 15 * cg_nmax;
-  for (int i = 0; i < atom->nlocal; i++)
-    block_inverse(full ? pair->elastic_abs_block(i) : pair->normal_block(i), a, pinv + 6 * i);
-}
-
 /* ----------------------------------------------------------------------
    u (in cg_work) solving (I + a J) u = b from the start guess, to a
    residual of SOLVE_FRACTION tol R / dt in the error's norm (cg_loop());
@@ -335,11 +319,7 @@ void FixSPGOverdamped::adaptive_step()
     rate_map[8] = hr[2] * g[2];
   }
   // the start guess of k1: the last step's non-affine velocity, v - v_stream(x)
-  double stream[3] = {0.0, 0.0, 0.0};
-  for (int i = 0; i < nlocal; i++) {
-    if (shear) stream_velocity(x + 3 * i, stream);
-    for (int k = 0; k < 3; k++) k1[3 * i + k] = v[3 * i + k] - stream[k];
-  }
+  nonaffine_velocity(k1);
 
   // bounds on the step: dtmax, and an affine motion of neighbours within a fraction of the
   // skin, |dt h_rate H^-1|_F cutneighmax <= SKIN_FRACTION skin
@@ -386,7 +366,7 @@ void FixSPGOverdamped::adaptive_step()
     double dtau[9];
     for (int k = 0; k < 9; k++) dtau[k] = dstep * rate_map[k];
     adaptive_shift(dtau, shift);
-    adaptive_preconditioner(a);
+    cg_preconditioner(a, full);
 
     // stage 1: W k1 = F_n - gamma shift
     for (int k = 0; k < n3; k++) rhs[k] = fn[k] - GAMMA * shift[k];
@@ -461,6 +441,7 @@ void FixSPGOverdamped::adaptive_step()
   if (shear) adaptive_box(tilts_n, dstep, xt);
   else
     for (int k = 0; k < n3; k++) x[k] = xt[k];
+  double stream[3] = {0.0, 0.0, 0.0};
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     if (shear) stream_velocity(x + 3 * i, stream);

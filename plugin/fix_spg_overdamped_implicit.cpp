@@ -83,7 +83,8 @@ void FixSPGOverdamped::block_inverse(const double *b, double a, double *w)
 
 /* ----------------------------------------------------------------------
    u (3 nlocal values) solving (I + dt M K) u = M f on the atoms of the group;
-   the others keep u = 0 (their rows and columns are left out)
+   the others keep u = 0 (their rows and columns are left out): the
+   preconditioner, the start guess and right-hand side, the CG solve
 ------------------------------------------------------------------------- */
 
 void FixSPGOverdamped::implicit_velocity(double *u)
@@ -99,36 +100,36 @@ void FixSPGOverdamped::implicit_velocity(double *u)
     if (force->newton_pair) comm->reverse_comm();
     hold_box();
   }
+  const double a = dt * mobility;
+  cg_preconditioner(a, false);
+  nonaffine_velocity(u);    // the start guess: the last step's non-affine velocity
+  const double bb = implicit_residual(u, a);
+  cg_loop(u, a, cg_tol * cg_tol * bb, false, false);
+}
 
+/* ----------------------------------------------------------------------
+   the fixed step's initial residual r = b - (I + a K) u in cg_work, with
+   b = M (f - K (x - x_force)): the affine step since the forces, x - x_force
+   = D del for every contact's separation del in the forces' box, D = H
+   H_force^-1 - I (upper triangular; 0 without shear), in one pass for
+   K (a u + D del). Returns |b|^2 (the solve's tolerance is relative to it).
+------------------------------------------------------------------------- */
+
+double FixSPGOverdamped::implicit_residual(double *u, double a)
+{
+  auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
   const int nlocal = atom->nlocal;
   const int n3 = 3 * nlocal;
   const int *mask = atom->mask;
   const double *f = atom->f[0];
-  const double a = dt * mobility;
-  double *r = u + 3 * cg_nmax, *z = r + 3 * cg_nmax, *p = z + 3 * cg_nmax, *q = p + 3 * cg_nmax;
-  double *pinv = q + 3 * cg_nmax;
-
-  // inverse of each diagonal block I + a K_ii (symmetric 3x3, by cofactors)
-  for (int i = 0; i < nlocal; i++) block_inverse(pair->normal_block(i), a, pinv + 6 * i);
+  double *r = u + 3 * cg_nmax, *q = r + 9 * cg_nmax;
   const bool whole = group->count(igroup) == atom->natoms;
   auto restrict_to_group = [&](double *vec) {
     if (whole) return;
     for (int i = 0; i < nlocal; i++)
       if (!(mask[i] & groupbit)) vec[3 * i + 0] = vec[3 * i + 1] = vec[3 * i + 2] = 0.0;
   };
-
-  // u from the previous step's velocities: v - v_stream(x)
-  const double *x = atom->x[0];
-  const double *v = atom->v[0];
-  double stream[3] = {0.0, 0.0, 0.0};
-  for (int i = 0; i < nlocal; i++) {
-    if (shear) stream_velocity(x + 3 * i, stream);
-    for (int k = 0; k < 3; k++) u[3 * i + k] = v[3 * i + k] - stream[k];
-  }
   restrict_to_group(u);
-  // b = M (f - K (x - x_force)), r = b - (I + a K) u: the affine step since the forces,
-  // x - x_force = D del for every contact's separation del in the forces' box, D = H
-  // H_force^-1 - I (upper triangular; 0 without shear); one pass for K (a u + D del)
   double dmat[9];
   affine_since_forces(dmat);
   pair->normal_stiffness_affine(u, a / mobility, dmat, q);
@@ -142,7 +143,37 @@ void FixSPGOverdamped::implicit_velocity(double *u)
   restrict_to_group(r);
   MPI_Allreduce(&bb_local, &bb, 1, MPI_DOUBLE, MPI_SUM, world);
   if (!std::isfinite(bb)) cg_breakdown(0, "the right-hand side norm |M f|", std::sqrt(bb), false);
-  cg_loop(u, a, cg_tol * cg_tol * bb, false, false);
+  return bb;
+}
+
+/* ----------------------------------------------------------------------
+   block-Jacobi preconditioner of I + a J in cg_work: the inverses of the
+   diagonal blocks I + a K_ii (full = false), or of I + a sum_j |B_ij| (full
+   = true: positive definite where I + a H_ii need not be)
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::cg_preconditioner(double a, bool full)
+{
+  auto *pair = dynamic_cast<PairSPG *>(force->pair_match("spg", 1));
+  double *pinv = cg_work + 15 * cg_nmax;
+  for (int i = 0; i < atom->nlocal; i++)
+    block_inverse(full ? pair->elastic_abs_block(i) : pair->normal_block(i), a, pinv + 6 * i);
+}
+
+/* ----------------------------------------------------------------------
+   w = v - v_stream(x) on the local atoms, the non-affine velocity of the
+   last step (the start guess of the solves)
+------------------------------------------------------------------------- */
+
+void FixSPGOverdamped::nonaffine_velocity(double *w)
+{
+  const double *x = atom->x[0];
+  const double *v = atom->v[0];
+  double stream[3] = {0.0, 0.0, 0.0};
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (shear) stream_velocity(x + 3 * i, stream);
+    for (int k = 0; k < 3; k++) w[3 * i + k] = v[3 * i + k] - stream[k];
+  }
 }
 
 /* ----------------------------------------------------------------------

@@ -217,8 +217,7 @@ template <int LAW, int NEAR, int EVFLAG, int STORE> void PairSPG::eval()
 
       if (NEAR && slide) {
         const double vt = st * rinv * rinv;    // |u_par|
-        double ftan = mu * fnormal;
-        if (ehd) ftan += SPG::ehd_root<LAW>(eps, ph) * std::sqrt(etae * vt * rc * rc * rc);
+        const double ftan = SPG::nearfield_drag<LAW>(fnormal, eps, ph, rc, vt, mu, ehd, etae);
         const double scale = -ftan * (den * dd);    // -ftan / |t|
         fx += scale * tx;
         fy += scale * ty;

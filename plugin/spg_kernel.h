@@ -2,8 +2,8 @@
    SPG plugin for LAMMPS. GPL-2.0-or-later.
 
    Stateless force-law kernels of the soft-particle-glass model, shared by
-   PairSPG::compute(), PairSPG::single() and the stiffness bound of the
-   time step. All quantities are reduced by the prefactor (4/3) E*:
+   PairSPG::compute(), PairSPG::single(), the stiffness bound of the time
+   step and the Hessian: the elastic law and the near-field drag. All quantities are reduced by the prefactor (4/3) E*:
 
      force      f  = (4/3) E* Rc^2 phi(eps)         phi  = C eps^n
      energy     U  = (4/3) E* Rc^3 psi(eps)         psi  = int_0^eps phi
@@ -128,6 +128,18 @@ template <int LAW> inline double ehd_root(double eps, double ph)
   if (LAW == HERTZ) return eps;
   if (LAW == PIECEWISE && eps <= PW_EPS1) return eps;
   return std::sqrt(ph * std::sqrt(eps));
+}
+
+/// Magnitude of the near-field drag of a sliding pair (docs/model.md#near-field-drag), along
+/// -u_par: the Coulomb-like mu f_elas plus, with EHD on, sqrt(phi sqrt(eps)) sqrt(eta_s E*
+/// |u_par| Rc^3) (unreduced: fnormal is the elastic force, etae = eta_s E*, vt = |u_par|).
+template <int LAW>
+inline double nearfield_drag(double fnormal, double eps, double ph, double rc, double vt,
+                             double mu, bool ehd, double etae)
+{
+  double ftan = mu * fnormal;
+  if (ehd) ftan += ehd_root<LAW>(eps, ph) * std::sqrt(etae * vt * rc * rc * rc);
+  return ftan;
 }
 
 }    // namespace SPG
