@@ -123,13 +123,14 @@ def make_plan(args: argparse.Namespace) -> list[list[str]]:
     rate = format(plan.rate_estar, ".10g")
     args.planned = {"rate_Estar": float(rate), "G": plan.modulus,
                     "integrator": plan.integrator, "dt_factor": plan.dt_factor,
-                    "adapt_tol": plan.adapt_tol, "expected_seconds": plan.seconds}
+                    "dt_planned": plan.dt, "adapt_tol": plan.adapt_tol,
+                    "expected_seconds": plan.seconds}
     return [
         ["rate", rate],
         ["integrator", plan.integrator],
         ["dt_factor", str(plan.dt_factor)],
-        # the implicit and adaptive steps' (first) time step is in units of eta_s / G
-        ["modulus", format(plan.modulus, ".10g") if plan.integrator != "euler" else "0"],
+        # the implicit and adaptive steps' (first) time step; euler's comes from LAMMPS
+        ["dt", repr(plan.dt)],
         ["adapt_tol", str(plan.adapt_tol)],
         ["strain_restart", format(plan.chunk_strain, ".10g")],
     ]

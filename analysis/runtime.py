@@ -40,8 +40,9 @@ SHEAR_PARTICLE_STEP_NEARFIELD = 2.1e-7
 #: solve a linear system by CG: 3-4 Euler steps (bench/bench_integrator.out, N = 200).
 SHEAR_PARTICLE_STEP_IMPLICIT = 6.0e-7
 #: The same for the adaptive step (fix spg/overdamped adapt): two force evaluations and two
-#: CG solves a step, retried steps and null steps included (bench/bench_lowrate.out, N = 200).
-SHEAR_PARTICLE_STEP_ADAPTIVE = 2.5e-6
+#: CG solves a step, retried steps and null steps included (bench/bench_lowrate.out, N = 200:
+#: 0.9-1.6e-6 from 1e-5 to 1e-7, 2.1-2.2e-6 at 1e-8).
+SHEAR_PARTICLE_STEP_ADAPTIVE = 1.5e-6
 #: Steps per strain unit of the adaptive step at eta_s gdot / G = x: ADAPT_A x^-ADAPT_B, at
 #: least 1 / strain_step_max (shear.adapt_tol 1e-3, N = 200: 1,550-1,870 at 1e-5, 4,900 at
 #: 1e-6, 11,200-13,100 at 1e-7, bench/bench_lowrate.out; the plastic events, resolved in
@@ -160,8 +161,8 @@ def shear_job_time_step(config: Mapping[str, Any], rate_estar: float, seed: int,
         return 1.0 / (steps * rate_estar)
     if integrator == "implicit":
         modulus = json.loads(Path(modulus_file).read_text())["G"]
-        return shear_time_step(1.0 / modulus, shear["dt_implicit"], shear["strain_step_max"],
-                               rate_estar)
+        return lammps_time_step(shear["dt_implicit"], modulus, shear["strain_step_max"],
+                                rate_estar)
     if previous is not None:
         scale = end_stability(previous)
     else:
@@ -231,9 +232,25 @@ class ShearPlan:
     modulus: float  #: G of the run's (law, phi), E*
     integrator: str  #: euler, implicit or adaptive
     dt_factor: float  #: dt_safety (euler) or dt_implicit (implicit; adaptive: its first step)
+    #: the time step LAMMPS takes (eta_s / E*; :func:`lammps_time_step`): implicit, and the
+    #: adaptive step's first; 0 for euler, whose step LAMMPS sets from the stability bound of
+    #: the start state (dt_factor of it, at most strain_step_max / rate)
+    dt: float
     adapt_tol: float  #: the adaptive step's tolerance (shear.adapt_tol; 0 for the others)
     chunk_strain: float  #: strain between checkpoints and stop-rule checks
     seconds: float  #: expected one-core seconds to strain_max
+
+
+def lammps_time_step(dt_implicit: float, modulus: float, strain_step_max: float,
+                     rate_estar: float) -> float:
+    """The implicit step's time step, min(dt_implicit eta_s / G, strain_step_max / gdot), as
+    LAMMPS takes it: from G and the rate as the launcher writes them (10 digits), the
+    result rounded to 10 digits, as in.shear's ``timestep $(...:%.10g)`` did before the plan
+    handed it over (the runs' trajectories, chaotic, follow the last bit of the step).
+    tests/plugin/test_plan_time_step.py checks it against LAMMPS's own arithmetic."""
+    modulus_10 = float(format(modulus, ".10g"))
+    rate_10 = float(format(rate_estar, ".10g"))
+    return float(format(min(dt_implicit / modulus_10, strain_step_max / rate_10), ".10g"))
 
 
 def modulus_of(modulus_file: str | Path, needed_for: str) -> float:
@@ -262,6 +279,8 @@ def shear_plan(config: Mapping[str, Any], law: str, nearfield: str, rate: float,
     return ShearPlan(
         rate_estar=rate_estar, modulus=modulus, integrator=chosen,
         dt_factor=shear["dt_implicit"] if chosen != "euler" else shear["dt_safety"],
+        dt=0.0 if chosen == "euler" else lammps_time_step(
+            shear["dt_implicit"], modulus, shear["strain_step_max"], rate_estar),
         adapt_tol=shear["adapt_tol"] if chosen == "adaptive" else 0.0,
         chunk_strain=chunk_strain(shear["strain_max"], seconds, shear["strain_restart"],
                                   config["jobs"]["checkpoint_minutes"]),

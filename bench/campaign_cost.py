@@ -164,10 +164,10 @@ def fmt(x: float) -> str:
 
 #: Steps per strain unit of the adaptive step at N = 9600 over N = 200, power5 at phi = 0.70,
 #: eta_s gdot / G = 1e-7 (bench/bench_lowrate.out): more particles, more plastic events at a
-#: time for one global step to resolve (38,650 against 14,350 steps per strain unit; the
+#: time for one global step to resolve (27,100 against 13,129 steps per strain unit; the
 #: N = 9600 run's 0.02 strain units include the transient from its 1e-5 start, so it errs
 #: high). Taken for the paper's N = 10,000.
-ADAPTIVE_SIZE_FACTOR = 2.7
+ADAPTIVE_SIZE_FACTOR = 2.1
 
 
 def estimate(shear: pd.DataFrame, qs: pd.DataFrame, target: dict, moduli: dict,

@@ -46,16 +46,16 @@ pytestmark = pytest.mark.slow
 INPUTS = repo_root() / "lammps_inputs"
 STRESSES = ["sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy", "sigma_xz", "sigma_yz"]
 NEARFIELD = {"ehd": "ehd yes", "mu": "mu 0.1", "implicit": "", "adaptive": ""}
-#: The implicit runs' step, G dt / eta_s = 5 with this G (E*): dt = 10, about twice the
-#: stability bound of forward Euler in this packing, capped by a strain per step of 1e-2.
+#: The implicit runs' step, dt = 10 (G dt / eta_s = 5 with G = 0.5 E*, and a strain per step
+#: of 1e-2 at this rate), about twice the stability bound of forward Euler in this packing.
 IMPLICIT = ["--var", "integrator", "implicit", "--var", "dt_factor", "5",
-            "--var", "modulus", "0.5", "--var", "strain_step_max", "1e-2"]
+            "--var", "dt", "10.0", "--var", "strain_step_max", "1e-2"]
 #: The adaptive step from the same first step; its step size changes before the first
 #: checkpoint, and the step it proposes next is restart state.
 ADAPTIVE = ["--var", "integrator", "adaptive", "--var", "dt_factor", "5",
-            "--var", "modulus", "0.5", "--var", "strain_step_max", "1e-2",
+            "--var", "dt", "10.0", "--var", "strain_step_max", "1e-2",
             "--var", "adapt_tol", "1e-3"]
-EULER = ["--var", "integrator", "euler", "--var", "dt_factor", "0.5", "--var", "modulus", "0",
+EULER = ["--var", "integrator", "euler", "--var", "dt_factor", "0.5", "--var", "dt", "0",
          "--var", "strain_step_max", "2e-5"]
 CHUNK = 0.1  # strain between checkpoints
 STRAIN_MAX = 0.8
