@@ -39,17 +39,13 @@ quasistatic:                 # zero-rate limit: the yield stress sigma_y of ever
 
 shear:
   rate_units: G              # rates below are eta_s*gdot/G, G from the statics
-  # the zero-rate end of each curve is the quasi-static run; half decades down to 3e-7, where
-  # the power laws are within 1.01-1.47 sigma_y and their free Herschel-Bulkley yields agree
-  # with the quasi-static ones, the low rates affordable with the adaptive step (integrator
-  # below; bench/bench_lowrate.out); the piecewise law to 1e-6 (within 1.39-1.57 sigma_y,
-  # its free yields agree), for the time. The Herschel-Bulkley fits take the rates up to
-  # fits.hb_rate_G_max (docs/campaign.md, "What it costs")
+  # the zero-rate end of each curve is the quasi-static run; every law in half decades down
+  # to 3e-7, where the curves come within 1.5 sigma_y and their free Herschel-Bulkley yields
+  # agree with the quasi-static ones, the low rates affordable with the adaptive step
+  # (integrator below; bench/bench_lowrate.out). The Herschel-Bulkley fits take the rates up
+  # to fits.hb_rate_G_max (docs/campaign.md, "What it costs")
   rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5, 3.0e-6,
           1.0e-6, 3.0e-7]
-  law_rates:
-    piecewise: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4, 3.0e-5, 1.0e-5,
-                3.0e-6, 1.0e-6]
   strain_max: 5              # stop here at the latest (paper: 100) ...
   strain_steady_min: 2       # ... or once the steady window is this long and
   precision: 0.05            # the error of its mean is at most 5% of it

@@ -45,7 +45,6 @@ shear:
   rate_units: G
   rates: [1.0e-1, 3.0e-2, 1.0e-2, 3.0e-3, 1.0e-3, 3.0e-4, 1.0e-4,   # default to 3e-7
           3.0e-5, 1.0e-5, 3.0e-6, 1.0e-6, 3.0e-7, 1.0e-7]
-  law_rates: {}              # default piecewise to 1e-6: every law goes to 1e-7 here
   strain_max: 100            # default 5; the paper's strain, now the most a run may take
   strain_steady_min: 10      # default 2
   precision: 0.01            # default 0.05

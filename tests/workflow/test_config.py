@@ -241,10 +241,9 @@ def test_schema_laws_are_the_plugins(law: str, tiny_config: dict):
 # One set of defaults: the schema's are the default campaign's
 # --------------------------------------------------------------------------------------------
 
-#: Optional keys whose schema default is knowingly not the default campaign's value:
-#: law_rates, whose default is none so that a campaign setting its own rates gets them for
-#: every law (the default campaign stops one law earlier).
-KNOWN_DEPARTURES: set[str] = {"shear.law_rates"}
+#: Optional keys whose schema default is knowingly not the default campaign's value (none
+#: now: the default campaign runs every law at the same rates, law_rates' default {}).
+KNOWN_DEPARTURES: set[str] = set()
 
 
 def _without_defaults(config: dict, schema: dict) -> dict:
