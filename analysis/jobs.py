@@ -304,8 +304,10 @@ def run_shear(session: Session, args: argparse.Namespace,
 
     verdict = None
     if resumed:
+        # the adaptive step's v_strain is that of its last forces, none yet after read_restart
+        strain = session.value("time") * rate if adaptive else session.value("v_strain")
         session.say(f"shear: resumed from the checkpoint at step {session.step}"
-                    f" (strain {session.value('v_strain'):.4f})")
+                    f" (strain {strain:.4f})")
         # the rule first: a run killed after its last checkpoint, while it finished, stops
         # where the uninterrupted one did instead of running one chunk more
         frame, verdict = judge()

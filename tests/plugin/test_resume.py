@@ -157,6 +157,8 @@ def test_resumed_shear_run_repeats_the_uninterrupted_one(start, straight, tmp_pa
     reference = straight(nearfield, ranks)
     h5 = read_timeseries(reference / "stress.h5")
     strain = float(h5[0].loc[h5[0]["TimeStep"] <= resumed_at, "strain"].max())
+    if nearfield == "adaptive":  # its checkpoints are on a sample
+        assert f"at step {resumed_at} (strain {strain:.4f})" in log
     assert_same_series(outdir, reference, from_strain=strain)
     assert not list(outdir.glob("restart.*")) and not (outdir / MANIFEST).exists()
 
