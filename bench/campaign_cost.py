@@ -197,7 +197,8 @@ def knobs(target: dict) -> list[tuple[str, dict]]:
 
     qs, sh = target["quasistatic"], target["shear"]
     for smax in (3, 2):
-        if smax < qs["strain_max"] and smax >= qs["strain_steady_min"]:
+        # the stop rule needs room for its transient and its steady window (StopRule)
+        if qs["strain_transient_min"] + qs["strain_steady_min"] <= smax < qs["strain_max"]:
             variant(f"quasistatic.strain_max {qs['strain_max']} -> {smax}",
                     quasistatic__strain_max=smax)
     variant(f"quasistatic.precision {qs['precision']} -> {2 * qs['precision']:g}",
