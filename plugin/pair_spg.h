@@ -147,14 +147,18 @@ class PairSPG : public Pair {
   // one contact of K (see NormalContact); its block k del del^T is added to bi (atom i's,
   // summed by the caller) and to the block of j or j's owner; remote becomes 1 for a ghost
   // of another processor
+  // where a contact's j-side goes: j, or the local owner of ghost j; remote = 1 if none
+  inline int contact_target(int j, int nlocal, int &remote) const
+  {
+    if (j < nlocal) return j;
+    const int target = ghost_target[j - nlocal];
+    if (target >= nlocal) remote = 1;
+    return target;
+  }
   inline void add_contact(int i, int j, const double *del, double k, int nlocal, int newton,
                           double *bi, int &remote)
   {
-    int target = j;
-    if (j >= nlocal) {
-      target = ghost_target[j - nlocal];
-      if (target >= nlocal) remote = 1;
-    }
+    const int target = contact_target(j, nlocal, remote);
     const bool to_j = newton || j < nlocal;
     const double b[6] = {k * del[0] * del[0], k * del[1] * del[1], k * del[2] * del[2],
                          k * del[1] * del[2], k * del[0] * del[2], k * del[0] * del[1]};
@@ -179,11 +183,7 @@ class PairSPG : public Pair {
     const double kn = pref * c.rc * SPG::dphi<LAW>(c.eps, nexp);
     const double kt = pref * c.rc * c.rc * SPG::phi<LAW>(c.eps, nexp) / c.r;
     const double rsq = c.r * c.r;
-    int target = j;
-    if (j >= nlocal) {
-      target = ghost_target[j - nlocal];
-      if (target >= nlocal) remote = 1;
-    }
+    const int target = contact_target(j, nlocal, remote);
     const bool to_j = newton || j < nlocal;
     const double a = (kn + kt) / rsq, b = (kn - kt) / rsq;
     const double dd[6] = {del[0] * del[0], del[1] * del[1], del[2] * del[2],
