@@ -197,10 +197,14 @@ def knobs(target: dict) -> list[tuple[str, dict]]:
 
     qs, sh = target["quasistatic"], target["shear"]
     for smax in (3, 2):
-        # the stop rule needs room for its transient and its steady window (StopRule)
-        if qs["strain_transient_min"] + qs["strain_steady_min"] <= smax < qs["strain_max"]:
-            variant(f"quasistatic.strain_max {qs['strain_max']} -> {smax}",
-                    quasistatic__strain_max=smax)
+        if smax >= qs["strain_max"]:
+            continue
+        try:  # a strain_max the stop rule refuses (no room for its windows) is no knob
+            StopRule.from_config({**qs, "strain_max": smax}, "quasistatic")
+        except ValueError:
+            continue
+        variant(f"quasistatic.strain_max {qs['strain_max']} -> {smax}",
+                quasistatic__strain_max=smax)
     variant(f"quasistatic.precision {qs['precision']} -> {2 * qs['precision']:g}",
             quasistatic__precision=2 * qs["precision"])
     variant(f"quasistatic.dgamma {qs['dgamma']:g} -> {2 * qs['dgamma']:g}",
